@@ -1,0 +1,1 @@
+# cadence_audio: decoding (libsndfile), STFT (KissFFT), onset envelope, tempo, beats.

@@ -1,0 +1,1 @@
+# Benchmark programs (not tests): each prints medians of repeated runs. See README "Performance".

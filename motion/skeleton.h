@@ -1,0 +1,49 @@
+// A BVH skeleton: joints in depth-first (file) order with parents[i] < i, so forward kinematics is one
+// forward loop over joints. End Sites are kept separately (they carry no channels).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace cadence::motion {
+
+enum class ChannelType : std::uint8_t { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
+
+// "Xposition" ... "Zrotation"; parse_channel_type returns false for an unknown name.
+const char* channel_name(ChannelType type);
+bool parse_channel_type(const std::string& name, ChannelType& out_type);
+inline bool is_rotation(ChannelType t) { return t >= ChannelType::Xrotation; }
+inline int channel_axis(ChannelType t) { return static_cast<int>(t) % 3; }  // 0 = X, 1 = Y, 2 = Z
+
+struct EndSite {
+  int parent = -1;                             // joint index the End Site hangs from
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // in the parent's frame, file units
+};
+
+struct Skeleton {
+  std::vector<std::string> names;              // joint names, depth-first, unique
+  std::vector<int> parents;                    // parents[i] < i; the root (index 0) has -1
+  std::vector<Eigen::Vector3d> offsets;        // OFFSET of each joint in its parent's frame, file units
+  std::vector<std::vector<ChannelType>> channels;  // each joint's channels, in file order
+  std::vector<int> first_channel;              // column of each joint's first channel in a frame row
+  std::vector<EndSite> end_sites;              // in file order
+
+  int joint_count() const { return static_cast<int>(names.size()); }
+  int channel_count() const;                   // total columns of a frame row
+  int find_joint(const std::string& name) const;  // index or -1
+};
+
+// Recomputes first_channel from channels (call after building a Skeleton by hand).
+void index_channels(Skeleton& skeleton);
+
+enum class Axis : std::uint8_t { X = 0, Y = 1, Z = 2 };
+
+// The world axis along which the rest pose (all channels zero, offsets only) is tallest: the up axis
+// guess of `cadence inspect`. Ties and flat skeletons give Y (the BVH default).
+Axis guess_up_axis(const Skeleton& skeleton);
+const char* axis_name(Axis axis);
+
+}  // namespace cadence::motion

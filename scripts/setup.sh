@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Cadence set-up for a fresh Debian 12 machine (run as root, or as a user with sudo). Idempotent.
+#
+#   scripts/setup.sh demo   install packages, build, and run the demo on the bundled example data
+#   scripts/setup.sh test   install packages, build (warnings as errors), run the whole test suite:
+#                           unit + integration tests, the same under ASan+UBSan, and a bounded fuzz run
+set -euo pipefail
+mode="${1:-demo}"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+jobs="$(nproc 2>/dev/null || echo 2)"
+
+packages=(build-essential cmake pkg-config git
+          libeigen3-dev libsndfile1-dev libkissfft-dev libcli11-dev catch2 nlohmann-json3-dev)
+if [[ "$mode" == test ]]; then
+  # clang + its runtimes for the libFuzzer target; chromium for the report's browser test;
+  # aubio-tools only for the side-by-side comparison with aubio (not a dependency).
+  packages+=(clang libclang-rt-14-dev chromium aubio-tools python3)
+fi
+
+sudo_cmd=()
+[[ "$(id -u)" == 0 ]] || sudo_cmd=(sudo)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "== installing: ${missing[*]}"
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build() {  # build DIR [cmake args...]
+  local dir="$1"; shift
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$dir" -j "$jobs"
+}
+
+case "$mode" in
+  demo)
+    build build
+    bash examples/demo.sh build/cadence
+    ;;
+  test)
+    echo "== release build (warnings are errors)"
+    build build -DCADENCE_WERROR=ON
+    echo "== sanitizer build (ASan + UBSan)"
+    build build-asan -DCADENCE_WERROR=ON -DCADENCE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    echo "== tests under ASan + UBSan"
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+       ctest --output-on-failure -j "$jobs" -LE slow)
+    echo "== fuzzing read_bvh with libFuzzer (bounded)"
+    CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCADENCE_FUZZ=ON \
+      -DCADENCE_BUILD_TESTS=OFF >/dev/null
+    cmake --build build-fuzz -j "$jobs" --target fuzz_bvh
+    bash fuzz/run.sh build-fuzz/fuzz/fuzz_bvh "${CADENCE_FUZZ_SECONDS:-60}"
+    echo "== tests (release build)"
+    (cd build && ctest --output-on-failure -j "$jobs")
+    ;;
+  *)
+    echo "usage: scripts/setup.sh demo|test" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,43 @@
+// The `cadence` command line: assembles the subcommands, parses, maps errors to exit codes.
+#include <exception>
+#include <iostream>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/command.h"
+#include "core/error.h"
+// Subcommands (one file each):
+
+int main(int argc, char** argv) {
+  using namespace cadence::cli;
+  CLI::App app{"cadence: make a motion-capture character dance on the beat of a music file.\n"
+               "Annotates BVH clips with motion beats (Short-Term PCA), analyzes music beats, "
+               "synthesizes a beat-aligned BVH and previews the alignment."};
+  app.set_version_flag("--version", std::string("cadence ") + CADENCE_VERSION);
+  app.require_subcommand(1);
+
+  std::vector<Command> commands = {
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  try {
+    for (const Command& command : commands)
+      if (command.app->parsed()) return command.run();
+  } catch (const cadence::ParameterError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const cadence::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  return kExitUsage;
+}

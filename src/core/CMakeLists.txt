@@ -1,0 +1,9 @@
+# Header-only core shared by every library: the error model and unit conversions.
+add_library(cadence_core INTERFACE)
+add_library(cadence::core ALIAS cadence_core)
+target_include_directories(cadence_core INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cadence>)
+target_compile_features(cadence_core INTERFACE cxx_std_20)
+install(TARGETS cadence_core EXPORT cadenceTargets)
+install(FILES error.h units.h atomic_file.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/core)

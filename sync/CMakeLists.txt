@@ -1,0 +1,1 @@
+# cadence_sync: segments, time warping, blending, dance planning, alignment metrics, reports.
