@@ -6,4 +6,4 @@ target_include_directories(cadence_core INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cadence>)
 target_compile_features(cadence_core INTERFACE cxx_std_20)
 install(TARGETS cadence_core EXPORT cadenceTargets)
-install(FILES error.h units.h atomic_file.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/core)
+install(FILES error.h units.h atomic_file.h beat_metrics.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/core)
