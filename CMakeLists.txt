@@ -19,7 +19,7 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
-find_package(kissfft CONFIG REQUIRED)
+find_package(kissfft CONFIG REQUIRED COMPONENTS SHARED float)  # Debian ships only the shared float build
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 

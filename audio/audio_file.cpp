@@ -1,0 +1,205 @@
+#include "audio/audio_file.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <sstream>
+
+#include <sndfile.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace cadence::audio {
+namespace {
+
+struct SndfileCloser {
+  void operator()(SNDFILE* file) const { sf_close(file); }
+};
+using SndfilePtr = std::unique_ptr<SNDFILE, SndfileCloser>;
+
+std::string describe_format(int format) {
+  SF_FORMAT_INFO major{};
+  major.format = format & SF_FORMAT_TYPEMASK;
+  SF_FORMAT_INFO sub{};
+  sub.format = format & SF_FORMAT_SUBMASK;
+  std::string out;
+  if (sf_command(nullptr, SFC_GET_FORMAT_INFO, &major, sizeof(major)) == 0 && major.name) out = major.name;
+  if (sf_command(nullptr, SFC_GET_FORMAT_INFO, &sub, sizeof(sub)) == 0 && sub.name) {
+    if (!out.empty()) out += " / ";
+    out += sub.name;
+  }
+  return out;
+}
+
+// Opens and validates; the caller owns the handle.
+SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioInfo& out) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw IoError(name + ": cannot open: no such file");
+  if (std::filesystem::is_directory(path, ec)) throw IoError(name + ": cannot open: is a directory");
+  if (std::filesystem::file_size(path, ec) == 0 && !ec) throw IoError(name + ": no audio frames (empty file)");
+  info = SF_INFO{};
+  SndfilePtr file(sf_open(name.c_str(), SFM_READ, &info));
+  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+  if (info.channels < 1) throw IoError(name + ": invalid channel count " + std::to_string(info.channels));
+  const double rate = static_cast<double>(info.samplerate);
+  if (rate < kMinSampleRateHz || rate > kMaxSampleRateHz) {
+    std::ostringstream msg;
+    msg << name << ": sample rate " << info.samplerate << " Hz is outside the supported " << kMinSampleRateHz
+        << "-" << kMaxSampleRateHz << " Hz";
+    throw IoError(msg.str());
+  }
+  if (info.frames <= 0) throw IoError(name + ": no audio frames (empty file)");
+  out.sample_rate_hz = rate;
+  out.channels = info.channels;
+  out.frames = static_cast<std::int64_t>(info.frames);
+  out.duration_s = static_cast<double>(info.frames) / rate;
+  out.format = describe_format(info.format);
+  return file;
+}
+
+// libsndfile silently shortens a WAV/AIFF whose data chunk runs past the end of the file; its log says so.
+bool log_reports_truncation(SNDFILE* file) {
+  std::string log(4096, '\0');
+  const int n = sf_command(file, SFC_GET_LOG_INFO, log.data(), static_cast<int>(log.size()));
+  log.resize(static_cast<std::size_t>(std::max(n, 0)));
+  return log.find("larger than file") != std::string::npos || log.find("truncated") != std::string::npos;
+}
+
+}  // namespace
+
+AudioInfo probe_audio(const std::filesystem::path& path) {
+  SF_INFO info;
+  AudioInfo out;
+  open_checked(path, info, out);
+  return out;
+}
+
+AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink, std::size_t block_frames) {
+  if (block_frames == 0) throw ParameterError("read_audio_blocks: block_frames=0 must be > 0");
+  SF_INFO info;
+  AudioInfo out;
+  SndfilePtr file = open_checked(path, info, out);
+  const std::string name = path.string();
+  if (log_reports_truncation(file.get()))
+    throw IoError(name + ": truncated: the data chunk runs past the end of the file");
+
+  const auto channels = static_cast<std::size_t>(info.channels);
+  std::vector<float> interleaved(block_frames * channels);
+  std::vector<float> mono(block_frames);
+  const float inv_channels = 1.0f / static_cast<float>(channels);
+  std::int64_t decoded = 0;
+  for (;;) {
+    const sf_count_t got = sf_readf_float(file.get(), interleaved.data(), static_cast<sf_count_t>(block_frames));
+    if (got < 0) throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+    if (got == 0) break;
+    const auto n = static_cast<std::size_t>(got);
+    if (channels == 1) {
+      std::copy_n(interleaved.begin(), n, mono.begin());
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        float sum = 0.0f;
+        for (std::size_t c = 0; c < channels; ++c) sum += interleaved[i * channels + c];
+        mono[i] = sum * inv_channels;
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isfinite(mono[i])) mono[i] = 0.0f;
+    decoded += got;
+    sink(std::span<const float>(mono.data(), n));
+  }
+  if (sf_error(file.get()) != SF_ERR_NO_ERROR)
+    throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+  if (decoded == 0) throw IoError(name + ": no audio frames could be decoded");
+  // Compressed formats may announce an estimate; a shortfall of more than 1 % is a damaged file.
+  if (static_cast<double>(decoded) < 0.99 * static_cast<double>(out.frames)) {
+    throw IoError(name + ": truncated: header announces " + std::to_string(out.frames) + " frames, only " +
+                  std::to_string(decoded) + " could be decoded");
+  }
+  out.frames = decoded;
+  out.duration_s = static_cast<double>(decoded) / out.sample_rate_hz;
+  return out;
+}
+
+MonoAudio read_audio_mono(const std::filesystem::path& path) {
+  MonoAudio audio;
+  const AudioInfo info = read_audio_blocks(path, [&](std::span<const float> block) {
+    audio.samples.insert(audio.samples.end(), block.begin(), block.end());
+  });
+  audio.sample_rate_hz = info.sample_rate_hz;
+  audio.source_channels = info.channels;
+  return audio;
+}
+
+namespace {
+
+// libsndfile virtual I/O into a growable memory buffer, so the WAV can then be written atomically.
+struct MemoryFile {
+  std::vector<char> bytes;
+  sf_count_t position = 0;
+};
+
+sf_count_t mem_length(void* user) { return static_cast<sf_count_t>(static_cast<MemoryFile*>(user)->bytes.size()); }
+sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
+  auto* f = static_cast<MemoryFile*>(user);
+  sf_count_t base = 0;
+  if (whence == SEEK_CUR) base = f->position;
+  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
+  f->position = std::max<sf_count_t>(0, base + offset);
+  return f->position;
+}
+sf_count_t mem_read(void* ptr, sf_count_t count, void* user) {
+  auto* f = static_cast<MemoryFile*>(user);
+  const sf_count_t size = static_cast<sf_count_t>(f->bytes.size());
+  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
+  std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
+  f->position += n;
+  return n;
+}
+sf_count_t mem_write(const void* ptr, sf_count_t count, void* user) {
+  auto* f = static_cast<MemoryFile*>(user);
+  const auto end = static_cast<std::size_t>(f->position + count);
+  if (f->bytes.size() < end) f->bytes.resize(end);
+  std::memcpy(f->bytes.data() + f->position, ptr, static_cast<std::size_t>(count));
+  f->position += count;
+  return count;
+}
+sf_count_t mem_tell(void* user) { return static_cast<MemoryFile*>(user)->position; }
+
+}  // namespace
+
+void write_wav_pcm16(const std::filesystem::path& path, std::span<const float> mono, double sample_rate_hz,
+                     int channels) {
+  if (!(sample_rate_hz >= kMinSampleRateHz && sample_rate_hz <= kMaxSampleRateHz))
+    throw ParameterError("write_wav_pcm16: sample_rate_hz=" + std::to_string(sample_rate_hz) +
+                         " must be in [8000, 192000]");
+  if (channels < 1 || channels > 64)
+    throw ParameterError("write_wav_pcm16: channels=" + std::to_string(channels) + " must be in [1, 64]");
+  MemoryFile memory;
+  SF_VIRTUAL_IO io{mem_length, mem_seek, mem_read, mem_write, mem_tell};
+  SF_INFO info{};
+  info.samplerate = static_cast<int>(std::lround(sample_rate_hz));
+  info.channels = channels;
+  info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+  {
+    SndfilePtr file(sf_open_virtual(&io, SFM_WRITE, &info, &memory));
+    if (!file) throw IoError(path.string() + ": cannot encode WAV: " + sf_strerror(nullptr));
+    sf_command(file.get(), SFC_SET_CLIPPING, nullptr, SF_TRUE);
+    constexpr std::size_t kBlock = 8192;
+    std::vector<float> interleaved(kBlock * static_cast<std::size_t>(channels));
+    for (std::size_t start = 0; start < mono.size(); start += kBlock) {
+      const std::size_t n = std::min(kBlock, mono.size() - start);
+      for (std::size_t i = 0; i < n; ++i)
+        for (int c = 0; c < channels; ++c) interleaved[i * static_cast<std::size_t>(channels) + c] = mono[start + i];
+      if (sf_writef_float(file.get(), interleaved.data(), static_cast<sf_count_t>(n)) != static_cast<sf_count_t>(n))
+        throw IoError(path.string() + ": cannot encode WAV: " + sf_strerror(file.get()));
+    }
+  }
+  write_file_atomically(path, [&](std::ostream& out) {
+    out.write(memory.bytes.data(), static_cast<std::streamsize>(memory.bytes.size()));
+  });
+}
+
+}  // namespace cadence::audio

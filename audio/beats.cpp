@@ -1,0 +1,200 @@
+#include "audio/beats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "core/error.h"
+#include "core/units.h"
+
+namespace cadence::audio {
+namespace {
+
+void validate(const BeatOptions& o) {
+  auto fail = [](const char* name, double v, const char* rule) {
+    std::ostringstream msg;
+    msg << "beats: " << name << "=" << v << " " << rule;
+    throw ParameterError(msg.str());
+  };
+  if (!(o.tightness > 0.0)) fail("tightness", o.tightness, "must be > 0");
+  if (!(o.onset_smoothing_s >= 0.0 && o.onset_smoothing_s <= 0.2)) fail("onset_smoothing_s", o.onset_smoothing_s, "must be in [0, 0.2]");
+  if (!(o.silence_threshold > 0.0 && o.silence_threshold < 1.0)) fail("silence_threshold", o.silence_threshold, "must be in (0, 1)");
+  if (!(o.min_downbeat_confidence >= 0.0)) fail("min_downbeat_confidence", o.min_downbeat_confidence, "must be >= 0");
+}
+
+std::vector<double> gaussian_smooth(const std::vector<double>& x, double sigma_frames) {
+  if (sigma_frames < 0.25) return x;
+  const int half = static_cast<int>(std::ceil(3.0 * sigma_frames));
+  std::vector<double> kernel(static_cast<std::size_t>(2 * half + 1));
+  double sum = 0.0;
+  for (int i = -half; i <= half; ++i) {
+    kernel[static_cast<std::size_t>(i + half)] = std::exp(-0.5 * (i / sigma_frames) * (i / sigma_frames));
+    sum += kernel[static_cast<std::size_t>(i + half)];
+  }
+  std::vector<double> y(x.size(), 0.0);
+  const long n = static_cast<long>(x.size());
+  for (long t = 0; t < n; ++t) {
+    double acc = 0.0;
+    for (int i = -half; i <= half; ++i) {
+      const long j = t + i;
+      if (j >= 0 && j < n) acc += kernel[static_cast<std::size_t>(i + half)] * x[static_cast<std::size_t>(j)];
+    }
+    y[static_cast<std::size_t>(t)] = acc / sum;
+  }
+  return y;
+}
+
+// Sub-frame position of a peak at frame f by a parabola through f - 1, f, f + 1.
+double refine_peak(const std::vector<double>& o, std::size_t f) {
+  if (f == 0 || f + 1 >= o.size()) return static_cast<double>(f);
+  const double y0 = o[f - 1], y1 = o[f], y2 = o[f + 1];
+  const double denom = y0 - 2.0 * y1 + y2;
+  if (!(y1 >= y0 && y1 >= y2) || denom >= 0.0) return static_cast<double>(f);
+  return static_cast<double>(f) + std::clamp(0.5 * (y0 - y2) / denom, -0.5, 0.5);
+}
+
+double percentile_of(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
+  validate(options);
+  const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
+  return track_beats(envelope, tempo, options);
+}
+
+BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {
+  validate(options);
+  validate_envelope(envelope);
+  BeatTrack track;
+  track.tempo = tempo;
+  const double fps = envelope.frames_per_s;
+  const std::size_t n = envelope.values.size();
+  if (n == 0 || !(tempo.tempo_bpm > 0.0)) return track;
+
+  const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * fps);
+  const double loud = percentile_of(o, 0.9);
+  if (!(loud > 1e-9)) return track;
+
+  // Where the music starts and ends: the first and last frames with a clearly non-silent onset strength.
+  const double active = options.silence_threshold * loud;
+  std::size_t first_active = 0, last_active = n - 1;
+  while (first_active < n && o[first_active] < active) ++first_active;
+  while (last_active > first_active && o[last_active] < active) --last_active;
+  if (first_active >= n) return track;
+
+  // Dynamic programming (Ellis 2007, eq. 3) with a time-varying target period.
+  std::vector<double> period(n);
+  for (std::size_t t = 0; t < n; ++t)
+    period[t] = fps * kSecondsPerMinute / tempo.bpm_at(static_cast<double>(t) / fps);
+  std::vector<double> cumulative(n, 0.0);
+  std::vector<long> backlink(n, -1);
+  for (std::size_t t = 0; t < n; ++t) {
+    const double p = period[t];
+    const long lo = static_cast<long>(t) - static_cast<long>(std::lround(2.0 * p));
+    const long hi = static_cast<long>(t) - static_cast<long>(std::lround(0.5 * p));
+    double best = 0.0;  // a chain may start here (no predecessor) at no cost
+    long arg = -1;
+    for (long s = std::max(0L, lo); s <= hi; ++s) {
+      const double r = std::log(static_cast<double>(static_cast<long>(t) - s) / p);
+      const double c = cumulative[static_cast<std::size_t>(s)] - options.tightness * r * r;
+      if (c > best) {
+        best = c;
+        arg = s;
+      }
+    }
+    // Before the music starts no chain is linked (the first beat is then placed on the music).
+    if (t < first_active) {
+      best = 0.0;
+      arg = -1;
+    }
+    cumulative[t] = o[t] + best;
+    backlink[t] = arg;
+  }
+  // The last beat: the best cumulative score within one period of the end of the music.
+  const std::size_t end_from =
+      last_active > static_cast<std::size_t>(period[last_active]) ? last_active - static_cast<std::size_t>(period[last_active]) : 0;
+  std::size_t last = end_from;
+  for (std::size_t t = end_from; t <= std::min(n - 1, last_active + 2); ++t)
+    if (cumulative[t] > cumulative[last]) last = t;
+  std::vector<std::size_t> frames;
+  for (long t = static_cast<long>(last); t >= 0; t = backlink[static_cast<std::size_t>(t)]) frames.push_back(static_cast<std::size_t>(t));
+  std::reverse(frames.begin(), frames.end());
+
+  // Drop beats in the silence before the music (a chain that started there) .
+  const double margin = 0.5 * period[first_active];
+  std::vector<double> times;
+  for (std::size_t f : frames) {
+    if (static_cast<double>(f) + margin < static_cast<double>(first_active)) continue;
+    times.push_back(refine_peak(o, f) / fps);
+    track.beat_strength.push_back(o[f]);
+  }
+  track.beat_times_s = std::move(times);
+  track.tempo_bpm = tempo_from_beats(track.beat_times_s);
+  if (options.downbeats) {
+    const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
+    if (d.confidence >= options.min_downbeat_confidence) {
+      track.downbeat_times_s = d.downbeat_times_s;
+      track.beats_per_bar = d.beats_per_bar;
+    }
+    track.downbeat_confidence = d.confidence;
+  }
+  return track;
+}
+
+Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<double>& beat_times_s) {
+  validate_envelope(envelope);
+  Downbeats out;
+  const std::vector<double>& source = envelope.low_values.empty() ? envelope.values : envelope.low_values;
+  const std::size_t nb = beat_times_s.size();
+  if (nb < 8 || source.empty()) return out;
+  // Bass onset strength at each beat: maximum within +-30 ms.
+  const long reach = std::max(1L, std::lround(0.03 * envelope.frames_per_s));
+  std::vector<double> strength(nb, 0.0);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const long c = std::lround(beat_times_s[i] * envelope.frames_per_s);
+    for (long j = c - reach; j <= c + reach; ++j)
+      if (j >= 0 && j < static_cast<long>(source.size())) strength[i] = std::max(strength[i], source[static_cast<std::size_t>(j)]);
+  }
+  double mean = 0.0;
+  for (double s : strength) mean += s;
+  mean /= static_cast<double>(nb);
+  if (!(mean > 1e-9)) return out;
+  double best = -std::numeric_limits<double>::infinity();
+  for (int meter : {4, 3}) {
+    if (nb < static_cast<std::size_t>(2 * meter)) continue;
+    for (int phase = 0; phase < meter; ++phase) {
+      double on = 0.0, off = 0.0;
+      int n_on = 0, n_off = 0;
+      for (std::size_t i = 0; i < nb; ++i) {
+        if (static_cast<int>((i + static_cast<std::size_t>(meter) - static_cast<std::size_t>(phase)) % static_cast<std::size_t>(meter)) == 0) {
+          on += strength[i];
+          ++n_on;
+        } else {
+          off += strength[i];
+          ++n_off;
+        }
+      }
+      const double contrast = (on / n_on - off / n_off) / mean;
+      if (contrast > best) {
+        best = contrast;
+        out.beats_per_bar = meter;
+        out.downbeat_times_s.clear();
+        for (std::size_t i = static_cast<std::size_t>(phase); i < nb; i += static_cast<std::size_t>(meter))
+          out.downbeat_times_s.push_back(beat_times_s[i]);
+      }
+    }
+  }
+  out.confidence = std::max(0.0, best);
+  return out;
+}
+
+}  // namespace cadence::audio

@@ -1,0 +1,60 @@
+// Beat tracking by dynamic programming (Ellis, "Beat tracking by dynamic programming", J. New Music
+// Research 36(1), 2007), globally optimal given the onset envelope and a tempo curve.
+//
+//   C(t) = O(t) + max_{d in [p(t)/2, 2 p(t)]} [ C(t - d) - tightness * log(d / p(t))^2 ]
+//
+// O is the onset envelope, p(t) the local beat period in frames from the local tempo curve
+// (TempoEstimate::curve_bpm). Departure from Ellis 2007: the target period varies with time (the paper uses
+// one global period), so the tracker follows tempo changes within a beat or two of the curve. The beat
+// sequence is backtracked from the best-scoring beat near the end; beats before the music starts (first
+// frame whose onset strength exceeds silence_threshold times its median over active frames) and after it
+// ends are removed, so the first beat falls on the first beat-like onset, not seconds later.
+//
+// Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the contrast of bass-band onset
+// strength (OnsetEnvelope::low_values, else values) on bar starts versus the other beats; reported only
+// when that contrast is clear (downbeat_confidence >= min_downbeat_confidence).
+#pragma once
+
+#include <vector>
+
+#include "audio/onset.h"
+#include "audio/tempo.h"
+
+namespace cadence::audio {
+
+struct BeatOptions {
+  TempoOptions tempo;                     // used when track_beats estimates the tempo itself
+  double tightness = 100.0;               // Ellis' alpha: cost of period deviation, > 0
+  double onset_smoothing_s = 0.02;        // Gaussian smoothing of O before the DP (std, s), >= 0
+  double silence_threshold = 0.1;         // see above; in (0, 1)
+  bool downbeats = true;                  // estimate bar starts
+  double min_downbeat_confidence = 0.1;   // relative contrast needed to report downbeats, >= 0
+};
+
+struct BeatTrack {
+  double tempo_bpm = 0.0;                 // refined by tempo_from_beats (0 without beats)
+  std::vector<double> beat_times_s;       // ascending, s from the start of the envelope
+  std::vector<double> beat_strength;      // onset strength at each beat (smoothed O), same length
+  std::vector<double> downbeat_times_s;   // bar starts (subset of beat_times_s), may be empty
+  int beats_per_bar = 0;                  // 3 or 4 when downbeats were found, else 0
+  double downbeat_confidence = 0.0;       // relative contrast of the chosen meter and phase
+  TempoEstimate tempo;                    // the tempo estimate the tracker followed
+};
+
+// Estimates the tempo (options.tempo) and tracks beats. Silence: tempo 0, no beats, no exception.
+// Throws ParameterError for bad options or an invalid envelope.
+BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options = {});
+
+// Tracks beats following a given tempo estimate (e.g. computed once and reused).
+BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options);
+
+struct Downbeats {
+  std::vector<double> downbeat_times_s;
+  int beats_per_bar = 0;
+  double confidence = 0.0;
+};
+
+// Bar starts for given beats (see above); empty if fewer than two bars of beats.
+Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<double>& beat_times_s);
+
+}  // namespace cadence::audio

@@ -1,0 +1,276 @@
+#include "audio/onset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "audio/audio_file.h"
+#include "audio/stft.h"
+#include "core/error.h"
+
+namespace cadence::audio {
+namespace {
+
+void check_range(const char* name, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    std::ostringstream msg;
+    msg << "onset: " << name << "=" << value << " must be in [" << lo << ", " << hi << "]";
+    throw ParameterError(msg.str());
+  }
+}
+
+void validate_options(const OnsetOptions& o, double sample_rate_hz) {
+  check_range("sample_rate_hz", sample_rate_hz, kMinSampleRateHz, kMaxSampleRateHz);
+  check_range("frames_per_s", o.frames_per_s, 50.0, 400.0);
+  check_range("window_s", o.window_s, 0.01, 0.2);
+  check_range("min_hz", o.min_hz, 1.0, 20000.0);
+  check_range("max_hz", o.max_hz, o.min_hz * 1.5, 96000.0);
+  check_range("bands_per_octave", o.bands_per_octave, 1, 48);
+  check_range("log_gain", o.log_gain, 1e-6, 1e12);
+  if (o.max_filter_bands < 1 || o.max_filter_bands % 2 == 0)
+    throw ParameterError("onset: max_filter_bands=" + std::to_string(o.max_filter_bands) + " must be odd and >= 1");
+  check_range("diff_frames", o.diff_frames, 1, 16);
+  check_range("low_band_max_hz", o.low_band_max_hz, 0.0, 20000.0);
+}
+
+// Integer-factor decimation with a Hann-windowed sinc low-pass of 2 K D + 1 taps, cut off at the output
+// Nyquist frequency. Linear phase with a delay of exactly K output samples, which is compensated, so the
+// output sample j sits at input sample j D.
+class Decimator {
+public:
+  explicit Decimator(int factor) : factor_(static_cast<std::size_t>(factor)) {
+    const std::size_t half = kHalfTaps * factor_;
+    taps_.resize(2 * half + 1);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < taps_.size(); ++i) {
+      const double k = static_cast<double>(i) - static_cast<double>(half);
+      const double x = k / static_cast<double>(factor_);
+      const double sinc = k == 0.0 ? 1.0 : std::sin(std::numbers::pi * x) / (std::numbers::pi * x);
+      const double w = 0.5 + 0.5 * std::cos(std::numbers::pi * k / static_cast<double>(half + 1));
+      taps_[i] = static_cast<float>(sinc * w);
+      sum += sinc * w;
+    }
+    for (float& t : taps_) t = static_cast<float>(t / sum);
+    // Pad the kernel to a multiple of 8 taps with zeros so the inner loop vectorizes.
+    while (taps_.size() % 8 != 0) taps_.push_back(0.0f);
+    buffer_.assign(half, 0.0f);  // x[-half .. -1] = 0
+  }
+
+  template <class Sink>
+  void push(std::span<const float> in, Sink&& sink) {
+    buffer_.insert(buffer_.end(), in.begin(), in.end());
+    inputs_ += in.size();
+    run(sink, static_cast<std::size_t>(-1));
+  }
+
+  template <class Sink>
+  void finish(Sink&& sink) {
+    const std::size_t outputs = (inputs_ + factor_ - 1) / factor_;
+    buffer_.insert(buffer_.end(), taps_.size(), 0.0f);
+    run(sink, outputs);
+  }
+
+private:
+  template <class Sink>
+  void run(Sink& sink, std::size_t max_outputs) {
+    const std::size_t len = taps_.size();
+    out_.clear();
+    while (produced_ < max_outputs && start_ + len <= buffer_.size()) {
+      const float* x = buffer_.data() + start_;
+      float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (std::size_t k = 0; k < len; k += 8)
+        for (std::size_t j = 0; j < 8; ++j) acc[j] += taps_[k + j] * x[k + j];
+      out_.push_back(((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])));
+      start_ += factor_;
+      ++produced_;
+    }
+    if (!out_.empty()) sink(std::span<const float>(out_.data(), out_.size()));
+    if (start_ > 65536) {
+      buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(start_));
+      start_ = 0;
+    }
+  }
+
+  static constexpr std::size_t kHalfTaps = 8;
+  std::size_t factor_;
+  std::vector<float> taps_;
+  std::vector<float> buffer_;
+  std::vector<float> out_;
+  std::size_t start_ = 0;     // buffer index of the first tap of the next output
+  std::size_t inputs_ = 0;
+  std::size_t produced_ = 0;
+};
+
+struct Band {
+  int first_bin = 0;
+  std::vector<float> weights;  // triangular, area-normalized
+  bool low = false;
+};
+
+std::vector<Band> make_filterbank(const OnsetOptions& o, double rate_hz, int fft_size) {
+  const double bin_hz = rate_hz / fft_size;
+  const int bins = fft_size / 2 + 1;
+  const double max_hz = std::min(o.max_hz, 0.45 * rate_hz);
+  // Centre frequencies on a grid of bands_per_octave per octave, referenced to A4 = 440 Hz, mapped to
+  // the nearest FFT bin; duplicates merged.
+  std::vector<int> centres;
+  const double step = 1.0 / o.bands_per_octave;
+  for (double e = std::floor(std::log2(o.min_hz / 440.0) / step) * step; ; e += step) {
+    const double f = 440.0 * std::exp2(e);
+    if (f > max_hz) break;
+    if (f < o.min_hz) continue;
+    const int bin = std::clamp(static_cast<int>(std::lround(f / bin_hz)), 1, bins - 2);
+    if (centres.empty() || bin > centres.back()) centres.push_back(bin);
+  }
+  std::vector<Band> bands;
+  for (std::size_t j = 1; j + 1 < centres.size(); ++j) {
+    const int lo = centres[j - 1], mid = centres[j], hi = centres[j + 1];
+    Band band;
+    band.first_bin = lo;
+    double area = 0.0;
+    for (int k = lo; k <= hi; ++k) {
+      double w = k <= mid ? static_cast<double>(k - lo) / (mid - lo) : static_cast<double>(hi - k) / (hi - mid);
+      // Narrow bands (adjacent bins) would get zero weight at the edges only: keep the centre bin.
+      band.weights.push_back(static_cast<float>(w));
+      area += w;
+    }
+    for (float& w : band.weights) w = static_cast<float>(w / area);
+    band.low = mid * bin_hz <= o.low_band_max_hz;
+    bands.push_back(std::move(band));
+  }
+  return bands;
+}
+
+int round_pow2(double n) { return 1 << std::max(4, static_cast<int>(std::lround(std::log2(n)))); }
+
+}  // namespace
+
+void validate_envelope(const OnsetEnvelope& envelope) {
+  if (!(envelope.frames_per_s > 0.0) || !std::isfinite(envelope.frames_per_s))
+    throw ParameterError("onset envelope: frames_per_s=" + std::to_string(envelope.frames_per_s) + " must be > 0");
+  for (std::size_t i = 0; i < envelope.values.size(); ++i)
+    if (!(envelope.values[i] >= 0.0) || !std::isfinite(envelope.values[i]))
+      throw ParameterError("onset envelope: values[" + std::to_string(i) + "]=" + std::to_string(envelope.values[i]) +
+                           " must be finite and >= 0");
+  if (!envelope.low_values.empty() && envelope.low_values.size() != envelope.values.size())
+    throw ParameterError("onset envelope: low_values has " + std::to_string(envelope.low_values.size()) +
+                         " frames, values has " + std::to_string(envelope.values.size()));
+}
+
+struct OnsetProcessor::Impl {
+  OnsetOptions options;
+  int decimation = 1;
+  double rate_hz = 0.0;
+  int fft_size = 0;
+  int hop = 0;
+  std::unique_ptr<Decimator> decimator;
+  std::unique_ptr<StftProcessor> stft;
+  std::vector<Band> bands;
+  std::vector<std::vector<float>> history;  // last diff_frames log-band frames, ring, max-filtered
+  std::vector<float> current;
+  std::vector<double> flux;
+  std::vector<double> low_flux;
+  bool finished = false;
+
+  void on_frame(std::size_t index, std::span<const float> mags) {
+    const std::size_t nb = bands.size();
+    for (std::size_t b = 0; b < nb; ++b) {
+      const Band& band = bands[b];
+      float sum = 0.0f;
+      const float* m = mags.data() + band.first_bin;
+      for (std::size_t k = 0; k < band.weights.size(); ++k) sum += band.weights[k] * m[k];
+      current[b] = std::log10(1.0f + static_cast<float>(options.log_gain) * sum);
+    }
+    const auto lag = static_cast<std::size_t>(options.diff_frames);
+    std::vector<float>& reference = history[index % lag];  // holds frame index - lag (zeros at start)
+    double total = 0.0, low = 0.0;
+    for (std::size_t b = 0; b < nb; ++b) {
+      const double d = static_cast<double>(current[b]) - reference[b];
+      if (d > 0.0) {
+        total += d;
+        if (bands[b].low) low += d;
+      }
+    }
+    flux.push_back(total);
+    low_flux.push_back(low);
+    // Store the maximum-filtered current frame as the reference for frame index + lag.
+    const int half = options.max_filter_bands / 2;
+    for (std::size_t b = 0; b < nb; ++b) {
+      float mx = current[b];
+      for (int o = -half; o <= half; ++o) {
+        const long j = static_cast<long>(b) + o;
+        if (j >= 0 && j < static_cast<long>(nb)) mx = std::max(mx, current[static_cast<std::size_t>(j)]);
+      }
+      reference[b] = mx;
+    }
+  }
+};
+
+OnsetProcessor::OnsetProcessor(double sample_rate_hz, const OnsetOptions& options) : impl_(std::make_unique<Impl>()) {
+  validate_options(options, sample_rate_hz);
+  Impl& m = *impl_;
+  m.options = options;
+  m.decimation = sample_rate_hz > 32000.0 ? static_cast<int>(std::ceil(sample_rate_hz / 32000.0)) : 1;
+  m.rate_hz = sample_rate_hz / m.decimation;
+  m.fft_size = round_pow2(options.window_s * m.rate_hz);
+  m.hop = std::max(1, static_cast<int>(std::lround(m.rate_hz / options.frames_per_s)));
+  m.bands = make_filterbank(options, m.rate_hz, m.fft_size);
+  if (m.bands.empty()) throw ParameterError("onset: no filterbank band between min_hz and max_hz at this sample rate");
+  m.current.assign(m.bands.size(), 0.0f);
+  m.history.assign(static_cast<std::size_t>(options.diff_frames), std::vector<float>(m.bands.size(), 0.0f));
+  if (m.decimation > 1) m.decimator = std::make_unique<Decimator>(m.decimation);
+  m.stft = std::make_unique<StftProcessor>(StftOptions{m.fft_size, m.hop},
+                                           [&m](std::size_t i, std::span<const float> mags) { m.on_frame(i, mags); });
+}
+
+OnsetProcessor::~OnsetProcessor() = default;
+
+void OnsetProcessor::push(std::span<const float> mono) {
+  Impl& m = *impl_;
+  if (m.decimator)
+    m.decimator->push(mono, [&m](std::span<const float> out) { m.stft->push(out); });
+  else
+    m.stft->push(mono);
+}
+
+OnsetEnvelope OnsetProcessor::finish() {
+  Impl& m = *impl_;
+  OnsetEnvelope env;
+  env.frames_per_s = m.rate_hz / m.hop;
+  if (m.finished) return env;
+  m.finished = true;
+  if (m.decimator) m.decimator->finish([&m](std::span<const float> out) { m.stft->push(out); });
+  m.stft->finish();
+  const auto normalize = [](std::vector<double>& v) {
+    if (v.empty()) return;
+    double mean = 0.0;
+    for (double x : v) mean += x;
+    mean /= static_cast<double>(v.size());
+    double var = 0.0;
+    for (double x : v) var += (x - mean) * (x - mean);
+    const double sd = std::sqrt(var / static_cast<double>(v.size()));
+    if (sd > 1e-9)
+      for (double& x : v) x /= sd;
+    else
+      std::fill(v.begin(), v.end(), 0.0);
+  };
+  normalize(m.flux);
+  normalize(m.low_flux);
+  env.values = std::move(m.flux);
+  env.low_values = std::move(m.low_flux);
+  return env;
+}
+
+double OnsetProcessor::analysis_rate_hz() const { return impl_->rate_hz; }
+int OnsetProcessor::fft_size() const { return impl_->fft_size; }
+int OnsetProcessor::hop_length_samples() const { return impl_->hop; }
+
+OnsetEnvelope onset_strength(std::span<const float> mono, double sample_rate_hz, const OnsetOptions& options) {
+  OnsetProcessor processor(sample_rate_hz, options);
+  processor.push(mono);
+  return processor.finish();
+}
+
+}  // namespace cadence::audio
