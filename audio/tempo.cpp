@@ -87,7 +87,7 @@ double interpolate(const std::vector<double>& a, double lag) {
   return a[i] * (1.0 - f) + a[i + 1] * f;
 }
 
-constexpr int kCombMultiples = 4;
+constexpr int kCombMultiples = 6;
 constexpr double kGridStep = 1.01;  // BPM grid ratio: 1 % steps, below the 4 % tempo tolerance
 
 struct Grid {
@@ -104,23 +104,36 @@ Grid make_grid(const TempoOptions& o, double frames_per_s) {
   return g;
 }
 
-// Comb salience of every grid lag from a normalized autocorrelation a (a[0] = 1): the mean over the
-// multiples k tau (k = 1..4, k tau within the valid lags) of the mean of a over k tau +- (k - 1) frames
-// (Davies & Plumbley 2007 widen the comb teeth with k the same way).
+// Comb salience of every grid lag from a normalized autocorrelation a (a[0] = 1). A beat period tau is
+// supported by its own periodicity and by the grouping of beats into bars: duple (2 tau, 4 tau) or triple
+// (3 tau, 6 tau), whichever is stronger (Davies & Plumbley 2007 sum the first four multiples; grouping
+// them by meter is our departure: a dotted period 3/2 tau then no longer inherits the bar periodicity of
+// the true beat, which resolves the 2:3 ambiguity). Each tooth averages a over k tau +- (k - 1) frames,
+// widening with k as in Davies & Plumbley. Multiples beyond the valid lags are left out.
 void comb_salience(const std::vector<double>& a, const Grid& g, double max_valid_lag, std::vector<double>& out) {
   out.assign(g.bpm.size(), 0.0);
-  for (std::size_t j = 0; j < g.bpm.size(); ++j) {
+  auto tooth = [&](double tau, int k) {
+    const int width = std::min(k, 4) - 1;
+    double sum = 0.0;
+    for (int v = -width; v <= width; ++v) sum += interpolate(a, k * tau + v);
+    return sum / (2 * width + 1);
+  };
+  auto group = [&](double tau, int k1, int k2) {
     double sum = 0.0;
     int used = 0;
-    for (int k = 1; k <= kCombMultiples; ++k) {
-      const double centre = k * g.lag_frames[j];
-      if (centre + k > max_valid_lag) break;
-      double tooth = 0.0;
-      for (int v = 1 - k; v <= k - 1; ++v) tooth += interpolate(a, centre + v);
-      sum += tooth / (2 * k - 1);
+    for (int k : {k1, k2}) {
+      if (k * tau + 4 > max_valid_lag) break;
+      sum += tooth(tau, k);
       ++used;
     }
-    out[j] = used > 0 ? std::max(0.0, sum / used) : 0.0;
+    return used > 0 ? sum / used : -1.0;
+  };
+  for (std::size_t j = 0; j < g.bpm.size(); ++j) {
+    const double tau = g.lag_frames[j];
+    if (tau + 1 > max_valid_lag) continue;
+    const double own = tooth(tau, 1);
+    const double bars = std::max(group(tau, 2, 4), group(tau, 3, 6));
+    out[j] = std::max(0.0, bars < 0.0 ? own : 0.5 * (own + bars));
   }
 }
 
