@@ -46,4 +46,12 @@ enum class Axis : std::uint8_t { X = 0, Y = 1, Z = 2 };
 Axis guess_up_axis(const Skeleton& skeleton);
 const char* axis_name(Axis axis);
 
+// Rest-pose positions (all channels zero, offsets only) of the joints (skeleton order) followed by the
+// End Sites (file order), file units; the root sits at the origin.
+std::vector<Eigen::Vector3d> rest_points(const Skeleton& skeleton);
+// Size of the rest pose's axis-aligned bounding box along X, Y, Z (file units).
+Eigen::Vector3d rest_extent(const Skeleton& skeleton);
+// Character height: the rest pose's extent along `up` (file units).
+double rest_height(const Skeleton& skeleton, Axis up);
+
 }  // namespace cadence::motion

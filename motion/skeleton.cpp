@@ -1,0 +1,143 @@
+#include "motion/skeleton.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace cadence::motion {
+
+namespace {
+constexpr std::array<const char*, 6> kChannelNames = {"Xposition", "Yposition", "Zposition",
+                                                      "Xrotation", "Yrotation", "Zrotation"};
+}  // namespace
+
+const char* channel_name(ChannelType type) { return kChannelNames[static_cast<std::size_t>(type)]; }
+
+bool parse_channel_type(const std::string& name, ChannelType& out_type) {
+  for (std::size_t i = 0; i < kChannelNames.size(); ++i) {
+    if (name == kChannelNames[i]) {
+      out_type = static_cast<ChannelType>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
+int Skeleton::channel_count() const {
+  std::size_t total = 0;
+  for (const auto& c : channels) total += c.size();
+  return static_cast<int>(total);
+}
+
+int Skeleton::find_joint(const std::string& name) const {
+  const auto it = std::find(names.begin(), names.end(), name);
+  return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+}
+
+void index_channels(Skeleton& skeleton) {
+  skeleton.first_channel.resize(skeleton.channels.size());
+  int next = 0;
+  for (std::size_t j = 0; j < skeleton.channels.size(); ++j) {
+    skeleton.first_channel[j] = next;
+    next += static_cast<int>(skeleton.channels[j].size());
+  }
+}
+
+std::vector<Eigen::Vector3d> rest_points(const Skeleton& skeleton) {
+  const int joints = skeleton.joint_count();
+  std::vector<Eigen::Vector3d> points(static_cast<std::size_t>(joints) + skeleton.end_sites.size());
+  for (int j = 0; j < joints; ++j) {
+    const int p = skeleton.parents[static_cast<std::size_t>(j)];
+    const Eigen::Vector3d base = p < 0 ? Eigen::Vector3d::Zero() : points[static_cast<std::size_t>(p)];
+    points[static_cast<std::size_t>(j)] = base + skeleton.offsets[static_cast<std::size_t>(j)];
+  }
+  for (std::size_t e = 0; e < skeleton.end_sites.size(); ++e) {
+    const EndSite& site = skeleton.end_sites[e];
+    points[static_cast<std::size_t>(joints) + e] = points[static_cast<std::size_t>(site.parent)] + site.offset;
+  }
+  return points;
+}
+
+Eigen::Vector3d rest_extent(const Skeleton& skeleton) {
+  const std::vector<Eigen::Vector3d> points = rest_points(skeleton);
+  if (points.empty()) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d lo = points.front(), hi = points.front();
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return hi - lo;
+}
+
+Axis guess_up_axis(const Skeleton& skeleton) {
+  // A T-pose is about as wide (arm span) as it is tall, so the bounding box alone cannot tell the up
+  // axis from the lateral one. Instead: at the first joint with several children (the hips), the
+  // largest child subtree is the torso (spine, arms, head) and the others are the legs; the axis
+  // along which the torso's centroid lies furthest from the legs' centroid is the up axis.
+  const int joints = skeleton.joint_count();
+  if (joints < 2) return Axis::Y;
+  const std::vector<Eigen::Vector3d> points = rest_points(skeleton);
+  std::vector<int> subtree(static_cast<std::size_t>(joints), 1);
+  for (int j = joints - 1; j > 0; --j) subtree[static_cast<std::size_t>(skeleton.parents[static_cast<std::size_t>(j)])] += subtree[static_cast<std::size_t>(j)];
+  std::vector<int> owner(static_cast<std::size_t>(joints), -1);  // the branch joint's child each joint hangs under
+  int branch = 0;
+  while (true) {
+    int children = 0, only_child = -1;
+    for (int j = branch + 1; j < joints; ++j)
+      if (skeleton.parents[static_cast<std::size_t>(j)] == branch) {
+        ++children;
+        only_child = j;
+      }
+    if (children != 1) break;
+    branch = only_child;
+  }
+  int torso = -1;
+  for (int j = branch + 1; j < joints; ++j) {
+    const int p = skeleton.parents[static_cast<std::size_t>(j)];
+    owner[static_cast<std::size_t>(j)] = (p == branch) ? j : (p > branch ? owner[static_cast<std::size_t>(p)] : -1);
+    if (p == branch && (torso < 0 || subtree[static_cast<std::size_t>(j)] > subtree[static_cast<std::size_t>(torso)])) torso = j;
+  }
+  Eigen::Vector3d torso_sum = Eigen::Vector3d::Zero(), legs_sum = Eigen::Vector3d::Zero();
+  int torso_n = 0, legs_n = 0;
+  for (int j = branch + 1; j < joints; ++j) {
+    const int o = owner[static_cast<std::size_t>(j)];
+    if (o < 0) continue;
+    if (o == torso) {
+      torso_sum += points[static_cast<std::size_t>(j)];
+      ++torso_n;
+    } else {
+      legs_sum += points[static_cast<std::size_t>(j)];
+      ++legs_n;
+    }
+  }
+  if (torso_n > 0 && legs_n > 0) {
+    const Eigen::Vector3d d = (torso_sum / torso_n - legs_sum / legs_n).cwiseAbs();
+    int best = 1;
+    for (int axis : {0, 2})
+      if (d[axis] > d[best] * (1.0 + 1e-9)) best = axis;
+    if (d[best] > 0.0) return static_cast<Axis>(best);
+  }
+  // No torso/legs split (a chain, or a single branch): fall back to the tallest extent, Y on ties.
+  const Eigen::Vector3d extent = rest_extent(skeleton);
+  int best = 1;
+  for (int axis : {0, 2})
+    if (extent[axis] > extent[best] * (1.0 + 1e-9)) best = axis;
+  return static_cast<Axis>(best);
+}
+
+double rest_height(const Skeleton& skeleton, Axis up) {
+  return rest_extent(skeleton)[static_cast<int>(up)];
+}
+
+const char* axis_name(Axis axis) {
+  switch (axis) {
+    case Axis::X: return "X";
+    case Axis::Y: return "Y";
+    case Axis::Z: return "Z";
+  }
+  return "?";
+}
+
+}  // namespace cadence::motion

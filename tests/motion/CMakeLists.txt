@@ -1,0 +1,10 @@
+# tests_motion: unit tests of cadence_motion (fixtures in tests/data) plus the ../shared clip checks.
+add_executable(tests_motion
+  test_skeleton.cpp
+  test_rotation.cpp
+  test_fk.cpp
+  test_bvh.cpp
+  test_shared_clips.cpp
+)
+target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main cadence_warnings)
+catch_discover_tests(tests_motion)
