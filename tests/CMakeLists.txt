@@ -10,4 +10,7 @@ target_compile_definitions(cadence_catch_main PUBLIC
   CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CADENCE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
+add_subdirectory(core)
 add_subdirectory(motion)
+add_subdirectory(audio)
+add_subdirectory(sync)

@@ -36,7 +36,10 @@ inline void write_file_atomically(const std::filesystem::path& path,
   namespace fs = std::filesystem;
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::random_device rd;
-  const fs::path tmp = dir / ("." + path.filename().string() + ".tmp" + std::to_string(rd()));
+  // Appended piece by piece: `"." + std::string` trips GCC 12's false -Wrestrict positive.
+  std::string tmp_name(".");
+  tmp_name.append(path.filename().string()).append(".tmp").append(std::to_string(rd()));
+  const fs::path tmp = dir / tmp_name;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw IoError(path.string() + ": cannot create temporary file " + tmp.string() + ": " +
