@@ -413,7 +413,7 @@ std::string format_frame_time(double frame_time_s) {
   return std::string(buffer, fixed.ptr);
 }
 
-std::string format_bvh(const Motion& motion) {
+std::string format_validated(const Motion& motion) {
   const Skeleton& skeleton = motion.skeleton;
   const int joints = skeleton.joint_count();
   std::vector<std::vector<int>> children(static_cast<std::size_t>(joints));
@@ -511,20 +511,42 @@ std::string format_bvh(const Motion& motion) {
   return out;
 }
 
-}  // namespace
-
-void write_bvh(const Motion& motion, const std::filesystem::path& path, const std::filesystem::path& source) {
+void validate_for_writing(const Motion& motion, const std::string& where) {
   const Skeleton& skeleton = motion.skeleton;
-  const std::string where = path.string() + ": write_bvh: ";
-  if (skeleton.joint_count() == 0) throw ParameterError(where + "the skeleton has no joints");
+  const int joints = skeleton.joint_count();
+  if (joints == 0) throw ParameterError(where + "the skeleton has no joints");
+  const auto n = static_cast<std::size_t>(joints);
+  if (skeleton.parents.size() != n || skeleton.offsets.size() != n || skeleton.channels.size() != n ||
+      skeleton.first_channel.size() != n)
+    throw ParameterError(where + "skeleton fields names/parents/offsets/channels/first_channel differ in size");
+  for (int j = 0; j < joints; ++j) {
+    const int p = skeleton.parents[static_cast<std::size_t>(j)];
+    if (j == 0 ? p != -1 : (p < 0 || p >= j))
+      throw ParameterError(where + "parents[" + std::to_string(j) + "]=" + std::to_string(p) +
+                           " breaks depth-first order (root -1, else 0 <= parent < joint)");
+  }
+  for (const EndSite& site : skeleton.end_sites)
+    if (site.parent < 0 || site.parent >= joints)
+      throw ParameterError(where + "End Site parent " + std::to_string(site.parent) + " is not a joint");
   if (motion.channels.cols() != skeleton.channel_count())
     throw ParameterError(where + "channels has " + std::to_string(motion.channels.cols()) +
                          " columns, the skeleton needs " + std::to_string(skeleton.channel_count()));
   if (!(motion.frame_time_s > 0.0) || !std::isfinite(motion.frame_time_s))
     throw ParameterError(where + "frame_time_s=" + std::to_string(motion.frame_time_s) + " must be > 0");
   if (!motion.channels.allFinite()) throw ParameterError(where + "channels hold NaN or Inf values");
+}
+
+}  // namespace
+
+std::string format_bvh(const Motion& motion) {
+  validate_for_writing(motion, "format_bvh: ");
+  return format_validated(motion);
+}
+
+void write_bvh(const Motion& motion, const std::filesystem::path& path, const std::filesystem::path& source) {
+  validate_for_writing(motion, path.string() + ": write_bvh: ");
   if (!source.empty()) refuse_same_file(path, source);
-  const std::string text = format_bvh(motion);
+  const std::string text = format_validated(motion);
   write_file_atomically(path, [&](std::ostream& out) { out.write(text.data(), static_cast<std::streamsize>(text.size())); });
 }
 

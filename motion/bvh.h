@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 #include "motion/motion.h"
@@ -22,8 +23,14 @@ Motion parse_bvh(std::string_view text, const std::string& name);
 
 // Writes a BVH with the same hierarchy, names, channel orders and End Sites; rotations are converted
 // back to degrees; Frame Time gets >= 7 significant digits. Written atomically (temporary file, then
-// rename). Throws IoError on failure, or if `path` is the file `motion` was read from (`source`).
+// rename). Throws IoError on failure, or if `path` is the file `motion` was read from (`source`);
+// ParameterError if the motion is inconsistent (channels not matching the skeleton, NaN/Inf values,
+// frame_time_s <= 0, parents not in depth-first order).
 void write_bvh(const Motion& motion, const std::filesystem::path& path,
                const std::filesystem::path& source = {});
+
+// The BVH text write_bvh writes (LF line ends, values with 6 decimals, rotations in degrees). Throws
+// ParameterError if channels does not match the skeleton or holds NaN/Inf, or frame_time_s <= 0.
+std::string format_bvh(const Motion& motion);
 
 }  // namespace cadence::motion
