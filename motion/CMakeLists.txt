@@ -4,6 +4,7 @@ add_library(cadence_motion
   rotation.cpp
   fk.cpp
   bvh.cpp
+  motion_beats.cpp
 )
 add_library(cadence::motion ALIAS cadence_motion)
 target_include_directories(cadence_motion PUBLIC
@@ -15,5 +16,5 @@ set_target_properties(cadence_motion PROPERTIES EXPORT_NAME motion POSITION_INDE
 install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h
+install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/motion)

@@ -5,6 +5,7 @@ add_executable(tests_motion
   test_fk.cpp
   test_bvh.cpp
   test_shared_clips.cpp
+  test_motion_beats.cpp
 )
 target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_motion)

@@ -1,0 +1,514 @@
+// Motion beats by Short-Term PCA; see motion/motion_beats.h for the method and its departures.
+#include "motion/motion_beats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/error.h"
+#include "core/units.h"
+
+namespace cadence::motion {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// Share of the clip's total variance the reduced basis keeps (the ST-PCA runs in that subspace).
+constexpr double kKeptVariance = 0.9999;
+// Orthogonal-iteration steps per frame; warm-started from the previous frame's vectors.
+constexpr int kTrackingIterations = 2;
+// Detrending window for the curve's standard deviation (the hysteresis unit), seconds.
+constexpr double kDetrendWindowS = 2.0;
+// Width of the interval histogram's Gaussian kernel, on log interval (about 5 %).
+constexpr double kHistogramWidth = 0.05;
+// Beats within this share of TB from the grid are inliers (the inner half of the nearest-point range).
+constexpr double kGridTolerance = 0.25;
+// AIST++ smooths the joint speed with sigma = 5 frames at 60 fps.
+constexpr double kVelocitySmoothingS = 5.0 / 60.0;
+
+struct Extremum {
+  int frame = 0;
+  double time_s = 0.0;  // sub-frame refined
+  bool peak = false;
+};
+
+void validate(const MotionBeatOptions& o) {
+  auto fail = [](const std::string& what) { throw ParameterError("motion beats: " + what); };
+  if (!(o.window_s > 0.0) || !std::isfinite(o.window_s))
+    fail("window_s=" + std::to_string(o.window_s) + " must be > 0");
+  if (o.max_component < 1 || o.max_component > 6)
+    fail("max_component=" + std::to_string(o.max_component) + " must be in [1, 6]");
+  if (o.component < 0 || o.component > 6) fail("component=" + std::to_string(o.component) + " must be in [0, 6]");
+  if (!(o.component_margin >= 0.0)) fail("component_margin=" + std::to_string(o.component_margin) + " must be >= 0");
+  if (!(o.smoothing_s >= 0.0) || !std::isfinite(o.smoothing_s))
+    fail("smoothing_s=" + std::to_string(o.smoothing_s) + " must be >= 0");
+  if (!(o.hysteresis > 0.0) || !std::isfinite(o.hysteresis))
+    fail("hysteresis=" + std::to_string(o.hysteresis) + " must be > 0");
+  if (!(o.min_tempo_bpm > 0.0) || !(o.max_tempo_bpm > o.min_tempo_bpm) || !std::isfinite(o.max_tempo_bpm))
+    fail("tempo range [" + std::to_string(o.min_tempo_bpm) + ", " + std::to_string(o.max_tempo_bpm) +
+         "] must satisfy 0 < min < max");
+  if (!(o.section_s >= 5.0) || !std::isfinite(o.section_s))
+    fail("section_s=" + std::to_string(o.section_s) + " must be >= 5");
+}
+
+// Gaussian smoothing with edge clamping; sigma in frames.
+VectorXd gaussian_smooth(const VectorXd& y, double sigma_frames) {
+  if (sigma_frames < 0.25 || y.size() < 3) return y;
+  const int radius = static_cast<int>(std::ceil(3.0 * sigma_frames));
+  std::vector<double> kernel(2 * radius + 1);
+  double sum = 0.0;
+  for (int k = -radius; k <= radius; ++k) {
+    kernel[k + radius] = std::exp(-0.5 * (k / sigma_frames) * (k / sigma_frames));
+    sum += kernel[k + radius];
+  }
+  for (double& w : kernel) w /= sum;
+  const int n = static_cast<int>(y.size());
+  VectorXd out(n);
+  for (int t = 0; t < n; ++t) {
+    double acc = 0.0;
+    for (int k = -radius; k <= radius; ++k) acc += kernel[k + radius] * y[std::clamp(t + k, 0, n - 1)];
+    out[t] = acc;
+  }
+  return out;
+}
+
+// y minus its centred moving average (half width in frames, the window clamped at the ends).
+VectorXd detrend(const VectorXd& y, int half) {
+  const int n = static_cast<int>(y.size());
+  std::vector<double> prefix(n + 1, 0.0);
+  for (int t = 0; t < n; ++t) prefix[t + 1] = prefix[t] + y[t];
+  VectorXd out(n);
+  for (int t = 0; t < n; ++t) {
+    const int lo = std::max(0, t - half), hi = std::min(n - 1, t + half);
+    out[t] = y[t] - (prefix[hi + 1] - prefix[lo]) / (hi - lo + 1);
+  }
+  return out;
+}
+
+// Peaks and nadirs confirmed by a swing back of at least `delta` (a zigzag / hysteresis detector).
+// Extrema on the first or last frame are clip boundaries, not beats.
+std::vector<Extremum> find_extrema(const VectorXd& y, double delta, double frame_time_s) {
+  std::vector<Extremum> out;
+  const int n = static_cast<int>(y.size());
+  if (n < 3 || !(delta > 0.0)) return out;
+  auto emit = [&](int f, bool peak) {
+    if (f <= 0 || f >= n - 1) return;
+    const double a = y[f - 1], b = y[f], c = y[f + 1];
+    const double denom = a - 2.0 * b + c;
+    double offset = 0.0;
+    if (std::abs(denom) > 0.0) offset = std::clamp(0.5 * (a - c) / denom, -0.5, 0.5);
+    out.push_back({f, frames_to_seconds(f + offset, frame_time_s), peak});
+  };
+  int imax = 0, imin = 0, dir = 0;  // dir: +1 looking for a peak, -1 for a nadir, 0 not yet known
+  for (int t = 1; t < n; ++t) {
+    if (dir == 0) {
+      if (y[t] > y[imax]) imax = t;
+      if (y[t] < y[imin]) imin = t;
+      if (y[t] <= y[imax] - delta) {
+        emit(imax, true);
+        dir = -1;
+        imin = t;
+      } else if (y[t] >= y[imin] + delta) {
+        emit(imin, false);
+        dir = +1;
+        imax = t;
+      }
+    } else if (dir > 0) {
+      if (y[t] > y[imax]) {
+        imax = t;
+      } else if (y[t] <= y[imax] - delta) {
+        emit(imax, true);
+        dir = -1;
+        imin = t;
+      }
+    } else {
+      if (y[t] < y[imin]) {
+        imin = t;
+      } else if (y[t] >= y[imin] + delta) {
+        emit(imin, false);
+        dir = +1;
+        imax = t;
+      }
+    }
+  }
+  return out;
+}
+
+// Orthonormalizes the columns of v in place (modified Gram-Schmidt); a column that vanishes is replaced
+// by `fallback`'s column, re-orthogonalized.
+void orthonormalize(MatrixXd& v, const MatrixXd& fallback) {
+  for (int j = 0; j < v.cols(); ++j) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int i = 0; i < j; ++i) v.col(j) -= v.col(i).dot(v.col(j)) * v.col(i);
+      const double norm = v.col(j).norm();
+      if (norm > 1e-300 && std::isfinite(norm)) {
+        v.col(j) /= norm;
+        break;
+      }
+      v.col(j) = fallback.col(j);
+    }
+  }
+}
+
+// The connected ST-PCA curves of PC1..k (columns), on reduced coordinates z (frames x r).
+MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
+  const int n = static_cast<int>(z.rows());
+  const int r = static_cast<int>(z.cols());
+  MatrixXd curves = MatrixXd::Zero(n, k);
+  VectorXd s1 = VectorXd::Zero(r);
+  MatrixXd s2 = MatrixXd::Zero(r, r);
+  int lo = 0, hi = -1;
+  MatrixXd v(r, k), v_prev(r, k), cov(r, r);
+  for (int t = 0; t < n; ++t) {
+    const int new_lo = std::max(0, t - half), new_hi = std::min(n - 1, t + half);
+    while (hi < new_hi) {
+      ++hi;
+      s1 += z.row(hi).transpose();
+      s2.selfadjointView<Eigen::Lower>().rankUpdate(z.row(hi).transpose(), 1.0);
+    }
+    while (lo < new_lo) {
+      s1 -= z.row(lo).transpose();
+      s2.selfadjointView<Eigen::Lower>().rankUpdate(z.row(lo).transpose(), -1.0);
+      ++lo;
+    }
+    const double count = hi - lo + 1;
+    const VectorXd mean = s1 / count;
+    cov.triangularView<Eigen::Lower>() = s2 / count - mean * mean.transpose();
+    if (t == 0) {
+      Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);  // reads the lower triangle
+      for (int j = 0; j < k; ++j) v.col(j) = es.eigenvectors().col(r - 1 - j);
+      v_prev = v;
+      continue;
+    }
+    v_prev = v;
+    for (int it = 0; it < kTrackingIterations; ++it) {
+      v = cov.selfadjointView<Eigen::Lower>() * v;
+      orthonormalize(v, v_prev);
+    }
+    for (int j = 0; j < k; ++j) {
+      // The paper's reversal, eq. (3): keep each basis pointing the way it pointed a frame ago.
+      if (v.col(j).dot(v_prev.col(j)) < 0.0) v.col(j) = -v.col(j);
+      const double step = (z.row(t) - z.row(t - 1)).dot(0.5 * (v.col(j) + v_prev.col(j)));
+      curves(t, j) = curves(t - 1, j) + step;
+    }
+  }
+  return curves;
+}
+
+struct ComponentResult {
+  VectorXd curve;
+  std::vector<Extremum> extrema;  // coarse beats
+  BeatGrid grid;
+};
+
+ComponentResult analyse_curve(const VectorXd& raw_curve, double frame_time_s, double smoothing_s,
+                              const MotionBeatOptions& o, double scale, bool minima_only) {
+  ComponentResult result;
+  result.curve = raw_curve;
+  const VectorXd smooth = gaussian_smooth(raw_curve, seconds_to_frames(smoothing_s, frame_time_s));
+  const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(kDetrendWindowS / 2.0, frame_time_s))));
+  const VectorXd flat = detrend(smooth, half);
+  const double sigma = std::sqrt(flat.squaredNorm() / static_cast<double>(flat.size()));
+  // A still clip has a curve of rounding noise; it has no beats.
+  if (!(sigma > 1e-9 * scale)) return result;
+  std::vector<Extremum> extrema = find_extrema(smooth, o.hysteresis * sigma, frame_time_s);
+  if (minima_only)
+    extrema.erase(std::remove_if(extrema.begin(), extrema.end(), [](const Extremum& e) { return e.peak; }),
+                  extrema.end());
+  result.extrema = std::move(extrema);
+  std::vector<double> times;
+  for (const Extremum& e : result.extrema) times.push_back(e.time_s);
+  result.grid = regularize_beats(times, !minima_only, o.min_tempo_bpm, o.max_tempo_bpm);
+  return result;
+}
+
+// Mean kinetic energy per unit mass of the points at each frame, (units/s)^2 / 2.
+VectorXd kinetic_energy(const PointMatrix& points, double frame_time_s) {
+  const int n = static_cast<int>(points.rows());
+  const int count = static_cast<int>(points.cols() / 3);
+  VectorXd energy = VectorXd::Zero(n);
+  if (n < 2 || count == 0) return energy;
+  for (int t = 0; t < n; ++t) {
+    const int a = std::max(0, t - 1), b = std::min(n - 1, t + 1);
+    const double dt = frames_to_seconds(b - a, frame_time_s);
+    energy[t] = 0.5 * (points.row(b) - points.row(a)).squaredNorm() / (dt * dt) / count;
+  }
+  return energy;
+}
+
+// Mean joint speed per frame (the AIST++ kinetic velocity), units/s.
+VectorXd mean_speed(const PointMatrix& points, double frame_time_s) {
+  const int n = static_cast<int>(points.rows());
+  const int count = static_cast<int>(points.cols() / 3);
+  VectorXd speed = VectorXd::Zero(n);
+  if (n < 2 || count == 0) return speed;
+  for (int t = 0; t < n; ++t) {
+    const int a = std::max(0, t - 1), b = std::min(n - 1, t + 1);
+    const double dt = frames_to_seconds(b - a, frame_time_s);
+    double sum = 0.0;
+    for (int p = 0; p < count; ++p) sum += (points.block<1, 3>(b, 3 * p) - points.block<1, 3>(a, 3 * p)).norm();
+    speed[t] = sum / count / dt;
+  }
+  return speed;
+}
+
+}  // namespace
+
+const char* beat_method_name(BeatMethod method) {
+  switch (method) {
+    case BeatMethod::stpca: return "stpca";
+    case BeatMethod::global_pca: return "global-pca";
+    case BeatMethod::velocity: return "velocity";
+  }
+  return "stpca";
+}
+
+bool parse_beat_method(const std::string& name, BeatMethod& out_method) {
+  for (BeatMethod m : {BeatMethod::stpca, BeatMethod::global_pca, BeatMethod::velocity})
+    if (name == beat_method_name(m)) {
+      out_method = m;
+      return true;
+    }
+  return false;
+}
+
+BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double min_tempo_bpm,
+                          double max_tempo_bpm) {
+  BeatGrid grid;
+  const int n = static_cast<int>(t.size());
+  if (n < 2) return grid;
+  const double min_period = bpm_to_period_s(max_tempo_bpm), max_period = bpm_to_period_s(min_tempo_bpm);
+  const int lag = (alternating && n >= 3) ? 2 : 1;
+  std::vector<double> log_intervals;
+  for (int i = 0; i + lag < n; ++i) {
+    const double d = (t[i + lag] - t[i]) / lag;
+    if (d >= min_period && d <= max_period) log_intervals.push_back(std::log(d));
+  }
+  if (log_intervals.empty()) return grid;
+
+  // Kim et al.: the most frequent interval. A kernel density over log intervals, evaluated at each
+  // interval; the mode is then refined by the mean of the intervals near it.
+  double best_density = -1.0, mode = log_intervals.front();
+  for (double c : log_intervals) {
+    double density = 0.0;
+    for (double d : log_intervals) {
+      const double u = (d - c) / kHistogramWidth;
+      density += std::exp(-0.5 * u * u);
+    }
+    if (density > best_density) {
+      best_density = density;
+      mode = c;
+    }
+  }
+  double sum = 0.0;
+  int count = 0;
+  for (double d : log_intervals)
+    if (std::abs(d - mode) <= 2.0 * kHistogramWidth) {
+      sum += std::exp(d);
+      ++count;
+    }
+  const double histogram_period = sum / count;
+  double period = histogram_period;
+
+  // Phase: the beat whose grid holds the most other beats (ties: the smallest total residual).
+  auto residual = [&](double time, double phase, double tb) {
+    const double k = std::round((time - phase) / tb);
+    return time - phase - k * tb;
+  };
+  double phase = t.front(), best_score = -1.0;
+  for (int i = 0; i < n; ++i) {
+    double score = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double r = std::abs(residual(t[j], t[i], period)) / (kGridTolerance * period);
+      if (r <= 1.0) score += 2.0 - r;
+    }
+    if (score > best_score) {
+      best_score = score;
+      phase = t[i];
+    }
+  }
+  // Least-squares fit t = phase + k * TB on the inliers, a few rounds.
+  std::vector<double> ks(n), rs(n);
+  for (int round = 0; round < 4; ++round) {
+    double sk = 0, st = 0, skk = 0, skt = 0;
+    int m = 0;
+    const double origin = phase;
+    for (int i = 0; i < n; ++i) {
+      const double k = std::round((t[i] - origin) / period);
+      const double r = t[i] - origin - k * period;
+      if (std::abs(r) > kGridTolerance * period) continue;
+      sk += k;
+      st += t[i];
+      skk += k * k;
+      skt += k * t[i];
+      ++m;
+    }
+    if (m < 1) break;
+    const double denom = m * skk - sk * sk;
+    if (m >= 2 && denom > 0.0) {
+      const double fitted = (m * skt - sk * st) / denom;
+      // The fit refines TB; it must not leave the histogram's neighbourhood (that would be another
+      // tempo, which the histogram did not pick).
+      if (fitted > 0.8 * histogram_period && fitted < 1.25 * histogram_period) period = fitted;
+      phase = (st - period * sk) / m;
+    } else {
+      phase = st / m - period * sk / m;
+    }
+  }
+  grid.period_s = period;
+  grid.phase_s = phase;
+
+  // Inliers: within tolerance, at most one beat per grid point (the closest).
+  std::vector<int> best_at;  // per grid index, offset by the first index
+  const double k0 = std::round((t.front() - phase) / period);
+  const double k1 = std::round((t.back() - phase) / period);
+  const int span = static_cast<int>(k1 - k0) + 1;
+  best_at.assign(std::max(span, 1), -1);
+  for (int i = 0; i < n; ++i) {
+    const double k = std::round((t[i] - phase) / period);
+    rs[i] = t[i] - phase - k * period;
+    const int slot = static_cast<int>(k - k0);
+    if (std::abs(rs[i]) > kGridTolerance * period || slot < 0 || slot >= span) continue;
+    if (best_at[slot] < 0 || std::abs(rs[i]) < std::abs(rs[best_at[slot]])) best_at[slot] = i;
+  }
+  double abs_residual = 0.0;
+  for (int slot = 0; slot < span; ++slot)
+    if (best_at[slot] >= 0) {
+      grid.inliers.push_back(best_at[slot]);
+      abs_residual += std::abs(rs[best_at[slot]]);
+    }
+  const int matched = static_cast<int>(grid.inliers.size());
+  if (matched == 0) return grid;
+  const double precision = static_cast<double>(matched) / n;
+  const double recall = static_cast<double>(matched) / span;
+  const double f_measure = 2.0 * precision * recall / (precision + recall);
+  const double timing = 1.0 - (abs_residual / matched) / (kGridTolerance * period);
+  grid.confidence = std::clamp(f_measure * timing, 0.0, 1.0);
+  return grid;
+}
+
+MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options) {
+  validate(options);
+  FkOptions fk;
+  fk.include_end_sites = true;
+  fk.relative_to_root = true;
+  return detect_motion_beats_from_points(forward_kinematics(motion, fk), motion.frame_time_s, options);
+}
+
+MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double frame_time_s,
+                                            const MotionBeatOptions& o) {
+  validate(o);
+  if (!(frame_time_s > 0.0) || !std::isfinite(frame_time_s))
+    throw ParameterError("motion beats: frame_time_s=" + std::to_string(frame_time_s) + " must be > 0");
+  if (!points.allFinite()) throw ParameterError("motion beats: the point positions contain NaN or Inf");
+
+  MotionBeats beats;
+  beats.method = o.method;
+  const int n = static_cast<int>(points.rows());
+  const int dims = static_cast<int>(points.cols());
+  const double duration_s = clip_duration_s(n, frame_time_s);
+  beats.curve = VectorXd::Zero(n);
+
+  ComponentResult chosen;
+  if (n >= 3 && dims > 0) {
+    const Eigen::RowVectorXd mean = points.colwise().mean();
+    const MatrixXd centred = points.rowwise() - mean;
+    const double scale = std::sqrt(centred.squaredNorm() / n) + std::sqrt(mean.squaredNorm());
+
+    if (o.method == BeatMethod::velocity) {
+      chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS, o,
+                             scale, /*minima_only=*/true);
+    } else {
+      // Reduced basis: the clip's principal directions holding kKeptVariance of its variance.
+      MatrixXd cov = MatrixXd::Zero(dims, dims);
+      cov.selfadjointView<Eigen::Lower>().rankUpdate(centred.transpose(), 1.0 / n);
+      Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);
+      const VectorXd& eig = es.eigenvalues();  // ascending
+      const double total = std::max(eig.sum(), 0.0);
+      const int k_max = o.component > 0 ? o.component : o.max_component;
+      const int k = std::min(k_max, dims);
+      int r = 0;
+      double kept = 0.0;
+      while (r < dims && (kept < kKeptVariance * total || r < k)) kept += std::max(eig[dims - 1 - r++], 0.0);
+      MatrixXd basis(dims, r);
+      for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
+      const MatrixXd z = centred * basis;
+      MatrixXd curves;
+      if (o.method == BeatMethod::global_pca) {
+        curves = z.leftCols(k);
+      } else {
+        const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(o.window_s / 2.0, frame_time_s))));
+        curves = stpca_curves(z, k, half);
+      }
+      const int first = o.component > 0 ? std::min(o.component, k) - 1 : 0;
+      const int last = o.component > 0 ? first : k - 1;
+      for (int j = first; j <= last; ++j) {
+        ComponentResult candidate = analyse_curve(curves.col(j), frame_time_s, o.smoothing_s, o, scale, false);
+        if (j == first || candidate.grid.confidence > chosen.grid.confidence + o.component_margin) {
+          chosen = std::move(candidate);
+          beats.component = j + 1;
+        }
+      }
+    }
+  }
+  if (chosen.curve.size() == n) beats.curve = chosen.curve;
+  for (const Extremum& e : chosen.extrema) beats.coarse_beat_frames.push_back(e.frame);
+  if (chosen.grid.period_s > 0.0) {
+    beats.beat_period_s = chosen.grid.period_s;
+    beats.tempo_bpm = period_s_to_bpm(chosen.grid.period_s);
+    beats.confidence = chosen.grid.confidence;
+  }
+
+  // Sections of about section_s seconds, each regularized on its own.
+  const int section_count = std::max(1, static_cast<int>(std::lround(duration_s / o.section_s)));
+  const double section_length_s = duration_s / section_count;
+  std::vector<int> accepted;  // indices into chosen.extrema
+  for (int s = 0; s < section_count; ++s) {
+    TempoSection section;
+    section.start_s = s * section_length_s;
+    section.end_s = s + 1 == section_count ? duration_s : (s + 1) * section_length_s;
+    if (section_count == 1) {
+      section.tempo_bpm = beats.tempo_bpm;
+      section.confidence = beats.confidence;
+      accepted = chosen.grid.inliers;
+    } else {
+      std::vector<double> times;
+      std::vector<int> index;
+      for (int i = 0; i < static_cast<int>(chosen.extrema.size()); ++i) {
+        const double time = chosen.extrema[i].time_s;
+        if (time >= section.start_s && (time < section.end_s || s + 1 == section_count)) {
+          times.push_back(time);
+          index.push_back(i);
+        }
+      }
+      const BeatGrid grid = regularize_beats(times, o.method != BeatMethod::velocity, o.min_tempo_bpm,
+                                             o.max_tempo_bpm);
+      if (grid.period_s > 0.0) {
+        section.tempo_bpm = period_s_to_bpm(grid.period_s);
+        section.confidence = grid.confidence;
+      }
+      for (int i : grid.inliers) accepted.push_back(index[i]);
+    }
+    beats.sections.push_back(section);
+  }
+  std::sort(accepted.begin(), accepted.end());
+  for (int i : accepted) {
+    beats.beat_frames.push_back(chosen.extrema[i].frame);
+    beats.beat_times_s.push_back(chosen.extrema[i].time_s);
+  }
+
+  if (beats.beat_frames.size() >= 2) {
+    const VectorXd energy = kinetic_energy(points, frame_time_s);
+    for (std::size_t i = 0; i + 1 < beats.beat_frames.size(); ++i) {
+      const int a = beats.beat_frames[i], b = beats.beat_frames[i + 1];
+      beats.energy_per_beat.push_back(energy.segment(a, b - a).mean());
+    }
+  }
+  return beats;
+}
+
+}  // namespace cadence::motion

@@ -1,0 +1,129 @@
+// Motion beats by Short-Term PCA.
+//
+// Xu, Takagi, Yoneyama, "Motion Beat Induction by Short-Term Principal Component Analysis" (KDDI R&D,
+// H-039), with the beat regularization of Kim, Park, Shin, "Rhythmic-motion synthesis based on
+// motion-beat analysis", ACM TOG 22(3), 2003. The method, and where we depart from the paper:
+//
+//  1. Joint positions by forward kinematics relative to the root joint (root translation removed,
+//     root orientation kept), as the paper's stage (1).
+//  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
+//     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
+//     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, `window_s` seconds long
+//     (in seconds, so 30, 60 and 120 fps clips get the same window). Departure: 0.75 s by default, not
+//     0.5 s. A window shorter than about one beat of the motion sees a piece of a limb's loop, not a
+//     back-and-forth, so its PC1 turns with the path and the connected curve loses the extrema: a walk
+//     slowed to 0.8x (beats ~0.7 s) lost every beat at 0.5 s. 0.75 s covers a beat down to ~80 BPM
+//     (measured: docs/motion-beats.md, windows 0.25 / 0.5 / 0.75 / 1 s). The connected curve is the
+//     limit of the paper's reverse-and-shift joining for a window that advances one frame: its
+//     increment between frames t-1 and t is the displacement of the points projected on the local PC,
+//     y(t) = y(t-1) + (x(t) - x(t-1)) . (v(t-1) + v(t)) / 2, with v(t) reversed when v(t) . v(t-1) < 0.
+//     There are no window boundaries, so joining cannot create extrema (a literal implementation puts
+//     ~80 % of the beats within 10 % of a boundary and fakes 60 / window BPM). For a window covering
+//     the whole clip this is exactly global PCA. The local PCs are tracked by orthogonal iteration
+//     warm-started from the previous frame on a running covariance; the PCA runs in the subspace of the
+//     clip's global principal directions holding 99.99 % of the variance (exact up to that remainder).
+//  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed, `smoothing_s`),
+//     kept when the curve swings back by at least `hysteresis` times its detrended standard deviation
+//     (so sensor noise does not create beats); sub-frame times by parabolic interpolation.
+//  4. Regularization (Kim et al. 2003): a histogram of the beat intervals (Gaussian kernel, 5 % wide, on
+//     log interval) gives the dominant interval TB; a regular grid t = phase + k * TB is then fitted to
+//     the coarse beats by least squares (beats within TB / 4 of the grid are inliers), tempo = 60 / TB.
+//     Departure: the intervals are taken between every other extremum and halved (peak to peak and
+//     nadir to nadir), which is robust to an asymmetric swing (peak->nadir != nadir->peak).
+//     `beat_frames` are the coarse beats that agree with the grid (the motion's real accents), not the
+//     idealized grid points, so a synthesizer that warps them onto music beats moves real accents.
+//
+// Beyond the paper:
+//  - Component choice: the paper's Charleston failure (body rotation in PC1, the beat in PC2). PC1..PC3
+//    are each regularized and scored by their confidence; a higher PC replaces a lower one only when its
+//    confidence is higher by `component_margin` (the paper's PC1 stays the default). `component` reports
+//    the PC used (1-based).
+//  - Confidence in [0, 1]: the F-measure between the coarse beats and the fitted grid (precision: share
+//    of coarse beats on the grid; recall: share of grid points in the beats' span that have one), times
+//    a timing factor 1 - mean |residual| / (TB / 4).
+//  - Section tempi: the clip is cut into equal sections of about `section_s` seconds (10-20 s) and each
+//    is regularized on its own (dances change tempo; the paper assumes one tempo per < 30 s). In a clip
+//    with several sections, `beat_frames` are the beats that agree with their own section's grid.
+//  - What a beat is: both peaks and nadirs of the curve are beats, as in the paper. For walking, PC1 is
+//    the legs' fore-aft swing, whose extremes are the left and the right foot strikes: one beat per step.
+//  - Baselines: `global_pca` (the paper's Fig. 3 contrast: one PCA over the whole clip, same beat
+//    extraction) and `velocity` (the AIST++ motion beat: local minima of the mean joint speed, Gaussian
+//    smoothed with sigma = 1/12 s, i.e. 5 frames at 60 fps; only minima are beats).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "motion/fk.h"
+#include "motion/motion.h"
+
+namespace cadence::motion {
+
+enum class BeatMethod { stpca, global_pca, velocity };
+
+// "stpca", "global-pca", "velocity"; parse_beat_method returns false for an unknown name.
+const char* beat_method_name(BeatMethod method);
+bool parse_beat_method(const std::string& name, BeatMethod& out_method);
+
+struct MotionBeatOptions {
+  BeatMethod method = BeatMethod::stpca;
+  double window_s = 0.75;         // ST-PCA window centred on each frame, seconds, > 0 (paper: 0.5 s)
+  int component = 0;              // 0: choose among PC1..max_component; k >= 1: force PC k
+  int max_component = 3;          // PCs scored by the automatic choice, 1..6
+  double component_margin = 0.1;  // confidence a higher PC must gain over a lower one to replace it
+  double smoothing_s = 0.04;      // Gaussian sigma applied to the curve before peak picking, s, >= 0
+  double hysteresis = 0.5;        // swing needed to confirm an extremum, in detrended curve std, > 0
+  double min_tempo_bpm = 30.0;    // range of the dominant interval TB, 0 < min < max
+  double max_tempo_bpm = 300.0;
+  double section_s = 15.0;        // target section length for section tempi, s, >= 5
+};
+
+struct TempoSection {
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double tempo_bpm = 0.0;   // 0 when the section has too few beats
+  double confidence = 0.0;  // [0, 1]
+};
+
+// A regular grid fitted to beat times: t_k = phase_s + k * period_s.
+struct BeatGrid {
+  double period_s = 0.0;        // TB in seconds; 0 when there are too few beats
+  double phase_s = 0.0;
+  double confidence = 0.0;      // [0, 1], see the header comment
+  std::vector<int> inliers;     // indices (into the input times) of the beats that agree with the grid
+};
+
+struct MotionBeats {
+  BeatMethod method = BeatMethod::stpca;
+  double tempo_bpm = 0.0;                // 60 / TB; 0 when the clip has fewer than 2 coarse beats
+  double beat_period_s = 0.0;            // TB in seconds
+  double confidence = 0.0;               // [0, 1]
+  int component = 0;                     // PC used, 1-based (0 for the velocity method)
+  std::vector<int> beat_frames;          // coarse beats that agree with the grid, increasing frames
+  std::vector<double> beat_times_s;      // their times, sub-frame refined, seconds from frame 0
+  std::vector<int> coarse_beat_frames;   // all peaks and nadirs (minima for `velocity`)
+  std::vector<TempoSection> sections;    // in time order, covering the clip
+  Eigen::VectorXd curve;                 // frames: the connected PC curve (speed for `velocity`), file units
+  std::vector<double> energy_per_beat;   // beat_frames.size() - 1 values: mean kinetic energy per unit mass
+                                         // of the points between consecutive beats, (file units / s)^2 / 2
+};
+
+// Beats of a clip: FK relative to the root (End Sites included), then detect_motion_beats_from_points.
+// Throws ParameterError for options out of range.
+MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options = {});
+
+// Beats from root-relative point positions: frames x (3 * points), as forward_kinematics with
+// FkOptions{.relative_to_root = true} returns; frame_time_s > 0. Throws ParameterError for bad options,
+// a non-positive frame time or non-finite points. Clips with fewer than 3 frames give no beats.
+MotionBeats detect_motion_beats_from_points(const PointMatrix& relative_points, double frame_time_s,
+                                            const MotionBeatOptions& options = {});
+
+// Kim et al. regularization on beat times (seconds, increasing). `alternating`: the beats alternate
+// peak/nadir, so intervals are taken between every other beat and halved. Fewer than 2 beats, or no
+// interval in [60 / max_tempo_bpm, 60 / min_tempo_bpm], give period_s == 0.
+BeatGrid regularize_beats(const std::vector<double>& beat_times_s, bool alternating, double min_tempo_bpm,
+                          double max_tempo_bpm);
+
+}  // namespace cadence::motion
