@@ -1,0 +1,526 @@
+#include "sync/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "core/beat_metrics.h"
+#include "core/error.h"
+#include "core/units.h"
+
+namespace cadence::sync {
+
+namespace detail {
+extern const char kReportTemplate[];  // sync/report_template.html, embedded at build time
+}  // namespace detail
+
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kDataPlaceholder = "/*CADENCE_DATA*/";
+
+// Rounded for the page: 0.1 ms is far below anything drawn or heard.
+double round_to(double x, double step) { return std::isfinite(x) ? std::round(x / step) * step : x; }
+double round_time(double t_s) { return round_to(t_s, 1e-4); }
+
+json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+std::string fixed(double x, int digits) {
+  if (!std::isfinite(x)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+std::string percent(double share) { return std::isfinite(share) ? fixed(100.0 * share, 0) + " %" : "n/a"; }
+std::string milliseconds(double s) { return std::isfinite(s) ? fixed(1000.0 * s, 0) + " ms" : "n/a"; }
+std::string signed_milliseconds(double s) {
+  if (!std::isfinite(s)) return "n/a";
+  const long ms = std::lround(1000.0 * s);
+  return (ms > 0 ? "+" : "") + std::to_string(ms) + " ms";
+}
+
+void validate(const ReportInput& input, const ReportOptions& options) {
+  if (!(input.frame_time_s > 0.0))
+    throw ParameterError("report: frame_time_s=" + std::to_string(input.frame_time_s) + " must be > 0");
+  if (input.points.cols() % 3 != 0)
+    throw ParameterError("report: points has " + std::to_string(input.points.cols()) +
+                         " columns, expected 3 per point");
+  const auto point_count = static_cast<std::size_t>(input.points.cols() / 3);
+  if (input.point_parents.size() != point_count)
+    throw ParameterError("report: point_parents has " + std::to_string(input.point_parents.size()) +
+                         " entries for " + std::to_string(point_count) + " points");
+  for (std::size_t p = 0; p < point_count; ++p)
+    if (input.point_parents[p] >= static_cast<int>(p) || input.point_parents[p] < -1)
+      throw ParameterError("report: point_parents[" + std::to_string(p) + "]=" +
+                           std::to_string(input.point_parents[p]) + " must be -1 or a smaller index");
+  if (!(input.body_height > 0.0))
+    throw ParameterError("report: body_height=" + std::to_string(input.body_height) + " must be > 0");
+  if (!(options.junction_window_s > 0.0))
+    throw ParameterError("report: junction_window_s=" + std::to_string(options.junction_window_s) +
+                         " must be > 0");
+  if (options.max_curve_points < 100)
+    throw ParameterError("report: max_curve_points=" + std::to_string(options.max_curve_points) +
+                         " must be >= 100");
+  if (!(options.skeleton_fps >= 1.0 && options.skeleton_fps <= 240.0))
+    throw ParameterError("report: skeleton_fps=" + std::to_string(options.skeleton_fps) +
+                         " must be in [1, 240]");
+  if (!(options.position_step_fraction > 0.0 && options.position_step_fraction <= 0.05))
+    throw ParameterError("report: position_step_fraction=" + std::to_string(options.position_step_fraction) +
+                         " must be in (0, 0.05]");
+  for (const SampledCurve* c : {&input.waveform_peak, &input.onset_envelope, &input.motion_curve})
+    if (!c->values.empty() && !(c->step_s > 0.0))
+      throw ParameterError("report: a curve with " + std::to_string(c->values.size()) +
+                           " values has step_s=" + std::to_string(c->step_s) + ", must be > 0");
+}
+
+// Linear interpolation of a sampled curve at time t (clamped to its ends); NaN when empty.
+double sample_at(const SampledCurve& curve, double t_s) {
+  if (curve.values.empty()) return kNaN;
+  const double x = std::clamp((t_s - curve.start_s) / curve.step_s, 0.0,
+                              static_cast<double>(curve.values.size() - 1));
+  const auto i = static_cast<std::size_t>(std::floor(x));
+  const std::size_t j = std::min(i + 1, curve.values.size() - 1);
+  const double a = x - static_cast<double>(i);
+  return curve.values[i] * (1.0 - a) + curve.values[j] * a;
+}
+
+// A curve for drawing: values quantized to 0..1000 between lo and hi; longer curves become
+// max_points / 2 buckets, each keeping its minimum and maximum in the order they occur, so peaks (the
+// beats of the ST-PCA curve) survive decimation.
+json decimated_curve(const SampledCurve& curve, int max_points) {
+  if (curve.values.empty()) return nullptr;
+  double lo = curve.values.front(), hi = lo;
+  for (double v : curve.values) {
+    if (!std::isfinite(v)) continue;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  const double span = hi > lo ? hi - lo : 1.0;
+  auto quantize = [&](double v) { return std::isfinite(v) ? std::lround((v - lo) / span * 1000.0) : 0L; };
+  json out = {{"t0", round_time(curve.start_s)}, {"lo", lo}, {"hi", hi}};
+  std::vector<long> v;
+  const std::size_t n = curve.values.size();
+  const std::size_t max_n = static_cast<std::size_t>(max_points);
+  if (n <= max_n) {
+    out["pairs"] = false;
+    out["dt"] = curve.step_s;
+    for (double x : curve.values) v.push_back(quantize(x));
+  } else {
+    const std::size_t buckets = max_n / 2;
+    out["pairs"] = true;
+    out["dt"] = curve.step_s * static_cast<double>(n) / static_cast<double>(buckets);
+    for (std::size_t b = 0; b < buckets; ++b) {
+      const std::size_t first = b * n / buckets, last = std::max(first + 1, (b + 1) * n / buckets);
+      std::size_t imin = first, imax = first;
+      for (std::size_t i = first; i < last; ++i) {
+        if (curve.values[i] < curve.values[imin]) imin = i;
+        if (curve.values[i] > curve.values[imax]) imax = i;
+      }
+      v.push_back(quantize(curve.values[std::min(imin, imax)]));
+      v.push_back(quantize(curve.values[std::max(imin, imax)]));
+    }
+    // The bucket's time origin is its start; the page draws the pair at 1/4 and 3/4 of it.
+  }
+  out["v"] = std::move(v);
+  return out;
+}
+
+json rounded_times(const std::vector<double>& times_s) {
+  json out = json::array();
+  for (double t : sorted_copy(times_s)) out.push_back(round_time(t));
+  return out;
+}
+
+json alignment_json(const BeatAlignment& a, const AlignmentOptions& o) {
+  json offsets = json::array();
+  for (double d : a.offsets_s) offsets.push_back(number_or_null(d));
+  return {{"tolerance_s", o.tolerance_s},
+          {"sigma_s", o.sigma_s},
+          {"music_beat_count", a.music_beat_count},
+          {"motion_beat_count", a.motion_beat_count},
+          {"share_matched", a.share_matched},
+          {"f_measure", a.f_measure},
+          {"offset_mean_s", number_or_null(a.offsets.mean_s)},
+          {"offset_median_abs_s", number_or_null(a.offsets.median_abs_s)},
+          {"offset_p95_abs_s", number_or_null(a.offsets.p95_abs_s)},
+          {"offset_max_abs_s", number_or_null(a.offsets.max_abs_s)},
+          {"beat_alignment_score_over_music_beats", a.score_over_music},
+          {"beat_alignment_score_over_motion_beats", a.score_over_motion},
+          {"offsets_s", std::move(offsets)}};
+}
+
+json metrics_object(const ReportMetrics& m) {
+  json out;
+  out["duration_s"] = m.duration_s;
+  out["frame_time_s"] = m.frame_time_s;
+  out["has_music"] = m.has_music;
+  out["has_plan"] = m.has_plan;
+  out["motion"] = {{"tempo_bpm", m.motion_tempo_bpm},
+                   {"beat_count", m.alignment.motion_beat_count},
+                   {"beat_method", m.motion_beat_method}};
+  if (m.has_music) {
+    out["music"] = {{"tempo_bpm", m.music_tempo_bpm}, {"beat_count", m.alignment.music_beat_count}};
+    out["alignment"] = alignment_json(m.alignment, m.options.alignment);
+    out["alignment_velocity_beats"] =
+        m.has_velocity_beats ? alignment_json(m.velocity_alignment, m.options.alignment) : json(nullptr);
+  } else {
+    out["music"] = nullptr;
+    out["alignment"] = nullptr;
+    out["alignment_velocity_beats"] = nullptr;
+  }
+  if (m.has_plan) {
+    out["plan"] = {{"segment_count", m.segment_count},
+                   {"speed_ratio_min", number_or_null(m.speed.min_ratio)},
+                   {"speed_ratio_max", number_or_null(m.speed.max_ratio)},
+                   {"speed_band", {m.speed_band_min, m.speed_band_max}},
+                   {"speed_share_outside_band", m.speed.share_outside}};
+    json peaks = json::array();
+    for (double p : m.junctions.peak_per_junction) peaks.push_back(number_or_null(p));
+    out["junctions"] = {{"window_s", m.options.junction_window_s},
+                        {"times_s", m.junctions.junction_times_s},
+                        {"peak_acceleration_units_per_s2", std::move(peaks)},
+                        {"worst_acceleration_units_per_s2", number_or_null(m.junctions.worst)},
+                        {"worst_time_s", number_or_null(m.junctions.worst_time_s)},
+                        {"reference_p99_units_per_s2", number_or_null(m.junctions.reference_p99)},
+                        {"worst_over_reference_p99", number_or_null(m.junctions.worst_ratio)}};
+  } else {
+    out["plan"] = nullptr;
+    out["junctions"] = nullptr;
+  }
+  const FootSkate& f = m.foot_skate;
+  out["foot_skate"] = {{"foot_points", f.foot_points},
+                       {"body_height_units", f.body_height},
+                       {"contact_height_fraction", m.options.foot_skate.contact_height_fraction},
+                       {"floor_percentile", m.options.foot_skate.floor_percentile},
+                       {"slide_speed_fraction", m.options.foot_skate.slide_speed_fraction},
+                       {"contact_share", f.contact_share},
+                       {"mean_speed_units_per_s", number_or_null(f.mean_speed)},
+                       {"p95_speed_units_per_s", number_or_null(f.p95_speed)},
+                       {"mean_speed_body_heights_per_s", number_or_null(f.mean_speed_heights)},
+                       {"sliding_share", number_or_null(f.sliding_share)}};
+  return out;
+}
+
+struct Row {
+  std::string group;  // non-empty: a group heading row
+  std::string name, value, definition;
+};
+
+std::vector<Row> metric_rows(const ReportMetrics& m) {
+  std::vector<Row> rows;
+  const AlignmentOptions& ao = m.options.alignment;
+  const std::string tol = fixed(1000.0 * ao.tolerance_s, 0) + " ms";
+  const std::string sigma = fixed(1000.0 * ao.sigma_s, 0) + " ms";
+  rows.push_back({"Tempo and beats", "", "", ""});
+  if (m.has_music)
+    rows.push_back({"", "Music", fixed(m.music_tempo_bpm, 1) + " BPM, " +
+                    std::to_string(m.alignment.music_beat_count) + " beats", "beat tracker of `cadence analyze`"});
+  rows.push_back({"", "Motion", fixed(m.motion_tempo_bpm, 1) + " BPM, " +
+                  std::to_string(m.alignment.motion_beat_count) + " beats",
+                  "motion beats re-detected on this motion: " + m.motion_beat_method});
+  if (m.has_music) {
+    const BeatAlignment& a = m.alignment;
+    rows.push_back({"Beat alignment (motion beats vs music beats)", "", "", ""});
+    rows.push_back({"", "Music beats matched", percent(a.share_matched),
+                    "share of the " + std::to_string(a.music_beat_count) +
+                    " music beats with a motion beat within ±" + tol});
+    rows.push_back({"", "F-measure", fixed(a.f_measure, 2),
+                    "one-to-one matches within ±" + tol + ": F = 2PR/(P+R), precision over motion beats, "
+                    "recall over music beats (mir_eval)"});
+    rows.push_back({"", "Median |offset|", milliseconds(a.offsets.median_abs_s),
+                    "offset = nearest motion beat − music beat, one per music beat"});
+    rows.push_back({"", "95th percentile |offset|", milliseconds(a.offsets.p95_abs_s),
+                    "same offsets, 95th percentile of the magnitude (linear interpolation)"});
+    rows.push_back({"", "Mean offset", signed_milliseconds(a.offsets.mean_s),
+                    "signed mean; > 0: the motion is late"});
+    rows.push_back({"", "Beat alignment score, over music beats", fixed(a.score_over_music, 3),
+                    "mean over music beats of exp(−d²/2σ²), d = distance to the nearest motion beat, σ = " +
+                    sigma + " (direction of Siyao et al. 2022, Bailando)"});
+    rows.push_back({"", "Beat alignment score, over motion beats", fixed(a.score_over_motion, 3),
+                    "mean over motion beats of exp(−d²/2σ²), d = distance to the nearest music beat, σ = " +
+                    sigma + " (direction of Li et al. 2021, AIST++)"});
+    if (m.has_velocity_beats) {
+      const BeatAlignment& v = m.velocity_alignment;
+      rows.push_back({"", "Same with kinetic-velocity beats",
+                      "matched " + percent(v.share_matched) + ", score " + fixed(v.score_over_music, 3) + " / " +
+                          fixed(v.score_over_motion, 3),
+                      std::to_string(v.motion_beat_count) + " AIST++ motion beats (minima of mean joint speed); "
+                      "scores over music / over motion beats, σ = " + sigma});
+    }
+  }
+  if (m.has_plan) {
+    rows.push_back({"Plan", "", "", ""});
+    rows.push_back({"", "Segments", std::to_string(m.segment_count), "runs of whole motion beats from one clip"});
+    rows.push_back({"", "Speed-ratio range", fixed(m.speed.min_ratio, 3) + " – " + fixed(m.speed.max_ratio, 3),
+                    "source seconds per output second over the plan's spans; allowed band " +
+                        fixed(m.speed_band_min, 2) + " – " + fixed(m.speed_band_max, 2) + ", " +
+                        percent(m.speed.share_outside) + " of spans outside"});
+    const JunctionAcceleration& j = m.junctions;
+    rows.push_back({"", "Worst junction acceleration",
+                    std::isfinite(j.worst) ? fixed(j.worst, 0) + " u/s² at " + fixed(j.worst_time_s, 2) + " s (" +
+                                                 fixed(j.worst_ratio, 2) + "× p99)"
+                                           : "n/a",
+                    "peak |a| of any joint within ±" + fixed(m.options.junction_window_s, 2) +
+                        " s of a segment junction (a: second difference of world positions / dt², file units "
+                        "u per s²), against the 99th percentile p99 = " + fixed(j.reference_p99, 0) +
+                        " u/s² of all joints away from junctions"});
+  }
+  const FootSkate& f = m.foot_skate;
+  const FootSkateOptions& fo = m.options.foot_skate;
+  rows.push_back({"Feet", "", "", ""});
+  rows.push_back({"", "Foot skate during contact",
+                  std::isfinite(f.mean_speed) ? fixed(f.mean_speed, 2) + " u/s (" +
+                                                    fixed(100.0 * f.mean_speed_heights, 1) + " % height/s)"
+                                              : "no contact",
+                  "mean horizontal speed of the " + std::to_string(f.foot_points.size()) +
+                      " foot points (toe tips and their parent joints) between consecutive contact frames; "
+                      "contact: less than " + fixed(100.0 * fo.contact_height_fraction, 1) +
+                      " % of the body height (" + fixed(f.body_height, 1) + " u) above the point's own floor (" +
+                      fixed(fo.floor_percentile, 0) + "th percentile of its height)"});
+  rows.push_back({"", "Sliding contacts", percent(f.sliding_share),
+                  "share of contact frames sliding faster than " + fixed(100.0 * fo.slide_speed_fraction, 0) +
+                      " % of the body height per second; 95th percentile speed " + fixed(f.p95_speed, 2) + " u/s"});
+  rows.push_back({"", "Contact share", percent(f.contact_share), "share of frames with the foot point in contact"});
+  return rows;
+}
+
+// Skeleton frames for the page: resampled to fps (linear interpolation between source frames),
+// quantized to `step` units and delta-coded frame to frame (small integers: compact JSON).
+json skeleton_json(const ReportInput& input, const ReportOptions& options) {
+  const Eigen::Index frames = input.points.rows();
+  const Eigen::Index cols = input.points.cols();
+  const double source_fps = 1.0 / input.frame_time_s;
+  const double fps = std::min(options.skeleton_fps, source_fps);
+  const double duration_s = clip_duration_s(static_cast<long>(frames), input.frame_time_s);
+  const long out_frames = frames == 0 ? 0 : static_cast<long>(std::floor(duration_s * fps + 1e-9)) + 1;
+  const double step = options.position_step_fraction * input.body_height;
+  std::vector<long long> data;
+  data.reserve(static_cast<std::size_t>(out_frames * cols));
+  std::vector<long long> previous(static_cast<std::size_t>(cols), 0);
+  for (long k = 0; k < out_frames; ++k) {
+    const double x = std::min(seconds_to_frames(static_cast<double>(k) / fps, input.frame_time_s),
+                              static_cast<double>(frames - 1));
+    const auto f0 = static_cast<Eigen::Index>(std::floor(x));
+    const Eigen::Index f1 = std::min<Eigen::Index>(f0 + 1, frames - 1);
+    const double a = x - static_cast<double>(f0);
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const double v = input.points(f0, c) * (1.0 - a) + input.points(f1, c) * a;
+      const long long q = std::llround(v / step);
+      data.push_back(q - previous[static_cast<std::size_t>(c)]);
+      previous[static_cast<std::size_t>(c)] = q;
+    }
+  }
+  return {{"points", cols / 3},
+          {"frames", out_frames},
+          {"fps", fps},
+          {"step", step},
+          {"up", static_cast<int>(input.up)},
+          {"body_height", input.body_height},
+          {"parents", input.point_parents},
+          {"foot_points", input.foot_points},
+          {"data", std::move(data)}};
+}
+
+}  // namespace
+
+ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptions& options) {
+  validate(input, options);
+  ReportMetrics m;
+  m.options = options;
+  m.has_music = input.has_music;
+  m.has_plan = !input.segments.empty();
+  m.frame_time_s = input.frame_time_s;
+  m.duration_s = clip_duration_s(static_cast<long>(input.points.rows()), input.frame_time_s);
+  m.music_tempo_bpm = input.music_tempo_bpm;
+  m.motion_tempo_bpm = input.motion_tempo_bpm;
+  m.motion_beat_method = input.motion_beat_method;
+  m.alignment = measure_beat_alignment(input.music_beats_s, input.motion_beats_s, options.alignment);
+  m.has_velocity_beats = input.has_music && !input.velocity_beats_s.empty();
+  if (m.has_velocity_beats)
+    m.velocity_alignment = measure_beat_alignment(input.music_beats_s, input.velocity_beats_s, options.alignment);
+  std::vector<double> ratios;
+  for (const SpeedSpan& s : input.speed) ratios.push_back(s.ratio);
+  m.speed = measure_speed_range(ratios, input.speed_band_min, input.speed_band_max);
+  m.speed_band_min = input.speed_band_min;
+  m.speed_band_max = input.speed_band_max;
+  m.segment_count = input.segments.size();
+  std::vector<double> junctions;
+  for (std::size_t i = 1; i < input.segments.size(); ++i) junctions.push_back(input.segments[i].start_s);
+  m.junctions = measure_junction_acceleration(input.points, input.frame_time_s, junctions, options.junction_window_s);
+  m.foot_skate = measure_foot_skate(input.points, input.frame_time_s, input.foot_points, input.up,
+                                    input.body_height, options.foot_skate);
+  return m;
+}
+
+std::string report_metrics_json(const ReportMetrics& metrics) { return metrics_object(metrics).dump(2) + "\n"; }
+
+std::string report_summary(const ReportMetrics& m) {
+  std::ostringstream out;
+  out << "motion: " << fixed(m.duration_s, 2) << " s, " << m.alignment.motion_beat_count << " motion beats, "
+      << fixed(m.motion_tempo_bpm, 1) << " BPM (" << m.motion_beat_method << ")\n";
+  if (m.has_music) {
+    const BeatAlignment& a = m.alignment;
+    const std::string tol = fixed(1000.0 * m.options.alignment.tolerance_s, 0);
+    out << "music: " << a.music_beat_count << " beats, " << fixed(m.music_tempo_bpm, 1) << " BPM\n"
+        << "alignment: " << percent(a.share_matched) << " of music beats matched within ±" << tol
+        << " ms, F-measure " << fixed(a.f_measure, 2) << ", |offset| median " << milliseconds(a.offsets.median_abs_s)
+        << " p95 " << milliseconds(a.offsets.p95_abs_s) << "\n"
+        << "beat alignment score (sigma " << fixed(1000.0 * m.options.alignment.sigma_s, 0)
+        << " ms): over music beats " << fixed(a.score_over_music, 3) << ", over motion beats "
+        << fixed(a.score_over_motion, 3) << "\n";
+  }
+  if (m.has_plan) {
+    out << "plan: " << m.segment_count << " segments, speed ratio " << fixed(m.speed.min_ratio, 3) << " - "
+        << fixed(m.speed.max_ratio, 3) << " (band " << fixed(m.speed_band_min, 2) << " - "
+        << fixed(m.speed_band_max, 2) << ")";
+    if (std::isfinite(m.junctions.worst))
+      out << ", worst junction acceleration " << fixed(m.junctions.worst, 0) << " u/s^2 at "
+          << fixed(m.junctions.worst_time_s, 2) << " s (" << fixed(m.junctions.worst_ratio, 2) << "x p99)";
+    out << "\n";
+  }
+  const FootSkate& f = m.foot_skate;
+  out << "foot skate: " << (std::isfinite(f.mean_speed) ? fixed(f.mean_speed, 2) + " u/s mean during contact, " +
+                                                              percent(f.sliding_share) + " of contacts sliding"
+                                                        : std::string("no foot contact found"))
+      << " (contact in " << percent(f.contact_share) << " of foot frames)\n";
+  return out.str();
+}
+
+std::string render_report_html(const ReportInput& input, const ReportMetrics& metrics,
+                               const ReportOptions& options) {
+  validate(input, options);
+  json data;
+  data["title"] = input.title;
+  data["motion_label"] = input.motion_label;
+  data["music_label"] = input.music_label;
+  data["plan_label"] = input.plan_label;
+  data["audio_src"] = input.audio_src;
+  data["frame_time_s"] = input.frame_time_s;
+  data["duration_s"] = metrics.duration_s;
+  data["tolerance_ms"] = 1000.0 * options.alignment.tolerance_s;
+  if (input.has_music) {
+    const std::vector<double> beats = sorted_copy(input.music_beats_s);
+    double period = 0.0;
+    if (beats.size() >= 2) {
+      std::vector<double> gaps;
+      for (std::size_t i = 1; i < beats.size(); ++i) gaps.push_back(beats[i] - beats[i - 1]);
+      period = percentile(gaps, 50.0);
+    }
+    data["music"] = {{"duration_s", input.music_duration_s},
+                     {"tempo_bpm", input.music_tempo_bpm},
+                     {"beat_period_s", period},
+                     {"beats_s", rounded_times(beats)},
+                     {"downbeats_s", rounded_times(input.music_downbeats_s)},
+                     {"wave", decimated_curve(input.waveform_peak, options.max_curve_points)},
+                     {"onset", decimated_curve(input.onset_envelope, options.max_curve_points)}};
+    json offsets_ms = json::array();
+    for (double d : metrics.alignment.offsets_s) offsets_ms.push_back(number_or_null(round_to(1000.0 * d, 0.1)));
+    data["offsets_ms"] = std::move(offsets_ms);
+  } else {
+    data["music"] = nullptr;
+    data["offsets_ms"] = json::array();
+  }
+  json beat_values = json::array();
+  for (double t : sorted_copy(input.motion_beats_s)) beat_values.push_back(number_or_null(sample_at(input.motion_curve, t)));
+  data["motion"] = {{"curve", decimated_curve(input.motion_curve, options.max_curve_points)},
+                    {"beats_s", rounded_times(input.motion_beats_s)},
+                    {"beat_values", std::move(beat_values)},
+                    {"tempo_bpm", input.motion_tempo_bpm},
+                    {"method", input.motion_beat_method},
+                    {"velocity_beats_s", rounded_times(input.velocity_beats_s)}};
+  json segments = json::array();
+  for (const ReportSegment& s : input.segments)
+    segments.push_back({{"clip", s.clip},
+                        {"frames", {s.source_first_frame, s.source_last_frame}},
+                        {"start_s", round_time(s.start_s)},
+                        {"end_s", round_time(s.end_s)},
+                        {"beats", {s.first_music_beat, s.last_music_beat}},
+                        {"cost", number_or_null(s.transition_cost)}});
+  data["segments"] = std::move(segments);
+  if (!input.speed.empty()) {
+    json spans = json::array();
+    for (const SpeedSpan& s : input.speed) spans.push_back({round_time(s.start_s), round_time(s.end_s), s.ratio});
+    data["speed"] = {{"spans", std::move(spans)}, {"band", {input.speed_band_min, input.speed_band_max}}};
+  } else {
+    data["speed"] = nullptr;
+  }
+  json table = json::array();
+  for (const Row& r : metric_rows(metrics)) {
+    if (!r.group.empty())
+      table.push_back({{"group", r.group}});
+    else
+      table.push_back({{"name", r.name}, {"value", r.value}, {"definition", r.definition}});
+  }
+  data["metrics_table"] = std::move(table);
+  data["metrics"] = metrics_object(metrics);
+  data["skeleton"] = skeleton_json(input, options);
+
+  // Inside <script>, "</script" or "<!--" in a string would end or confuse the element: JSON allows
+  // writing every '<' as \u003c, and '<' occurs only inside strings.
+  std::string payload = data.dump(-1, ' ', false, json::error_handler_t::replace);
+  std::string escaped;
+  escaped.reserve(payload.size());
+  for (char c : payload) {
+    if (c == '<')
+      escaped += "\\u003c";
+    else
+      escaped += c;
+  }
+  const std::string_view page = detail::kReportTemplate;
+  const std::size_t at = page.find(kDataPlaceholder);
+  if (at == std::string_view::npos) throw Error("report: the embedded HTML template lacks its data placeholder");
+  std::string html;
+  html.reserve(page.size() + escaped.size());
+  html.append(page.substr(0, at));
+  html.append(escaped);
+  html.append(page.substr(at + kDataPlaceholder.size()));
+  return html;
+}
+
+ReportInput make_report_input(const motion::Motion& motion, const motion::MotionBeats& beats,
+                              const motion::MotionBeats* velocity_beats, const audio::MusicAnalysis* music) {
+  ReportInput in;
+  const motion::Skeleton& sk = motion.skeleton;
+  in.frame_time_s = motion.frame_time_s;
+  in.points = motion::forward_kinematics(motion, motion::FkOptions{.include_end_sites = true, .relative_to_root = false});
+  in.point_parents = sk.parents;
+  for (const motion::EndSite& e : sk.end_sites) in.point_parents.push_back(e.parent);
+  in.up = motion::guess_up_axis(sk);
+  in.body_height = motion::rest_height(sk, in.up);
+  if (!(in.body_height > 0.0)) in.body_height = 1.0;  // a degenerate rest pose: any positive scale will do
+  in.foot_points = find_foot_points(sk, in.up);
+  in.motion_curve.start_s = 0.0;
+  in.motion_curve.step_s = motion.frame_time_s;
+  in.motion_curve.values.assign(beats.curve.data(), beats.curve.data() + beats.curve.size());
+  in.motion_beats_s = beats.beat_times_s;
+  in.motion_tempo_bpm = beats.tempo_bpm;
+  in.motion_beat_method = std::string(motion::beat_method_name(beats.method)) +
+                          (beats.component > 0 ? " PC" + std::to_string(beats.component) : std::string());
+  if (velocity_beats) in.velocity_beats_s = velocity_beats->beat_times_s;
+  if (music) {
+    in.has_music = true;
+    in.music_duration_s = music->duration_s;
+    in.music_tempo_bpm = music->tempo_bpm;
+    in.music_beats_s = music->beat_times_s;
+    in.music_downbeats_s = music->downbeat_times_s;
+    if (music->waveform.points_per_s > 0.0) {
+      // Bucket i covers [i, i + 1) / points_per_s: drawn at its centre.
+      in.waveform_peak.step_s = 1.0 / music->waveform.points_per_s;
+      in.waveform_peak.start_s = 0.5 * in.waveform_peak.step_s;
+      in.waveform_peak.values.assign(music->waveform.peak.begin(), music->waveform.peak.end());
+    }
+    if (music->envelope.frames_per_s > 0.0) {
+      in.onset_envelope.step_s = 1.0 / music->envelope.frames_per_s;
+      in.onset_envelope.values = music->envelope.values;
+    }
+  }
+  return in;
+}
+
+}  // namespace cadence::sync

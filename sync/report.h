@@ -1,0 +1,142 @@
+// The alignment preview report: one self-contained HTML page (inline SVG, JS and CSS; no network; opens
+// from disk) showing how a motion lines up with a music file, plus the same metrics as JSON and as a
+// terminal summary. See docs/report.md for the page, the metrics and their parameters.
+//
+// The page holds: timelines on a shared zoomable time axis (music waveform and onset envelope with beats
+// and downbeats; the motion's connected ST-PCA curve with its beats; per-beat offsets in ms colored by
+// size; the plan's segments as blocks; the speed ratio with its allowed band); a stick figure (front and
+// side views) that plays in sync with an <audio> element, flashing on music and motion beats, with a
+// playhead, play/pause and scrubbing; and a metrics table with each definition and parameter.
+// Big inputs stay light: drawn curves are decimated to at most max_curve_points min/max pairs, the
+// skeleton is resampled to skeleton_fps and stored as delta-coded integer positions.
+//
+// Workflow: fill a ReportInput (make_report_input does it from the libraries' results), compute the
+// metrics, then render the page and/or the JSON.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "audio/analyze.h"
+#include "motion/fk.h"
+#include "motion/motion.h"
+#include "motion/motion_beats.h"
+#include "motion/skeleton.h"
+#include "sync/metrics.h"
+
+namespace cadence::sync {
+
+// A uniformly sampled curve: values[i] belongs to time start_s + i * step_s.
+struct SampledCurve {
+  double start_s = 0.0;
+  double step_s = 0.0;          // > 0 when values is non-empty
+  std::vector<double> values;
+};
+
+// One segment of a synthesized dance, as the plan lists it.
+struct ReportSegment {
+  std::string clip;              // source clip name
+  int source_first_frame = 0;    // source frames used, inclusive
+  int source_last_frame = 0;
+  double start_s = 0.0;          // span in the output (music) time
+  double end_s = 0.0;
+  int first_music_beat = -1;     // music beat indices covered, -1 when unknown
+  int last_music_beat = -1;
+  double transition_cost = kNaN; // cost of the transition into this segment (NaN for the first)
+};
+
+// Playback speed ratio held over [start_s, end_s) of the output: source seconds played per output
+// second (1 = unchanged, > 1 faster than the source).
+struct SpeedSpan {
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double ratio = 1.0;
+};
+
+struct ReportInput {
+  std::string title = "Cadence alignment report";
+  std::string motion_label;   // what the page calls the inputs (file names)
+  std::string music_label;    // empty: motion-only preview
+  std::string plan_label;     // empty: no plan
+  std::string audio_src;      // URL of the music for <audio>, relative to the report; empty: no audio
+
+  // Music. Empty beats and curves when there is no music.
+  bool has_music = false;
+  double music_duration_s = 0.0;
+  double music_tempo_bpm = 0.0;
+  std::vector<double> music_beats_s;      // ascending
+  std::vector<double> music_downbeats_s;  // subset of music_beats_s, may be empty
+  SampledCurve waveform_peak;             // peak |sample| per bucket, full scale 1
+  SampledCurve onset_envelope;            // onset strength, dimensionless
+
+  // Motion (the output BVH, or the clip previewed).
+  double frame_time_s = 0.0;              // > 0
+  motion::PointMatrix points;             // frames x (3 * points) world positions, file units
+  std::vector<int> point_parents;         // per point: parent point index, -1 for the root
+  motion::Axis up = motion::Axis::Y;
+  double body_height = 0.0;               // rest-pose height along `up`, file units, > 0
+  std::vector<int> foot_points;           // see find_foot_points
+  SampledCurve motion_curve;              // the connected ST-PCA curve, file units
+  std::vector<double> motion_beats_s;     // ST-PCA motion beats, ascending
+  double motion_tempo_bpm = 0.0;
+  std::string motion_beat_method;         // e.g. "ST-PCA PC1, window 0.5 s"
+  std::vector<double> velocity_beats_s;   // kinetic-velocity minima (AIST++ motion beats); may be empty
+
+  // Plan. Empty when there is no plan.
+  std::vector<ReportSegment> segments;    // in time order
+  std::vector<SpeedSpan> speed;           // in time order
+  double speed_band_min = 0.8;            // allowed speed-ratio band
+  double speed_band_max = 1.25;
+};
+
+struct ReportOptions {
+  AlignmentOptions alignment;
+  FootSkateOptions foot_skate;
+  double junction_window_s = 0.15;  // ± window around each junction for the peak acceleration, > 0
+  int max_curve_points = 4000;      // drawn curves keep at most this many min/max buckets, >= 100
+  double skeleton_fps = 30.0;       // stick-figure frames stored in the page (interpolated when drawn),
+                                    // [1, 240]; never more than the motion's own rate
+  double position_step_fraction = 0.001;  // skeleton positions quantized to this * body height, (0, 0.05]
+};
+
+struct ReportMetrics {
+  bool has_music = false;
+  bool has_plan = false;
+  double duration_s = 0.0;           // of the motion
+  double frame_time_s = 0.0;
+  double music_tempo_bpm = 0.0;
+  double motion_tempo_bpm = 0.0;
+  std::string motion_beat_method;
+  BeatAlignment alignment;           // ST-PCA motion beats against the music beats
+  bool has_velocity_beats = false;
+  BeatAlignment velocity_alignment;  // kinetic-velocity minima against the music beats
+  SpeedRange speed;                  // over the plan's speed spans
+  double speed_band_min = 0.0;
+  double speed_band_max = 0.0;
+  std::size_t segment_count = 0;
+  JunctionAcceleration junctions;    // at the starts of segments 2..n
+  FootSkate foot_skate;
+  ReportOptions options;             // the parameters used
+};
+
+// Throws ParameterError for an inconsistent input (frame_time_s <= 0, point_parents of the wrong
+// size, body_height <= 0) or options out of range.
+ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptions& options = {});
+
+// The metrics as pretty-printed JSON, units in key names.
+std::string report_metrics_json(const ReportMetrics& metrics);
+
+// A few lines for the terminal.
+std::string report_summary(const ReportMetrics& metrics);
+
+// The whole HTML page. Throws ParameterError like compute_report_metrics.
+std::string render_report_html(const ReportInput& input, const ReportMetrics& metrics,
+                               const ReportOptions& options = {});
+
+// Fills a ReportInput from a motion (the output BVH or a clip), its motion beats (ST-PCA, with the
+// curve) and optional velocity-minima beats and music analysis (nullptr: motion-only preview).
+// Points come from forward_kinematics with End Sites; labels and plan fields are left to the caller.
+ReportInput make_report_input(const motion::Motion& motion, const motion::MotionBeats& beats,
+                              const motion::MotionBeats* velocity_beats, const audio::MusicAnalysis* music);
+
+}  // namespace cadence::sync
