@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <utility>
 #include <memory>
 #include <sstream>
 
@@ -60,12 +62,20 @@ SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioI
   return file;
 }
 
-// libsndfile silently shortens a WAV/AIFF whose data chunk runs past the end of the file; its log says so.
-bool log_reports_truncation(SNDFILE* file) {
-  std::string log(4096, '\0');
+// libsndfile silently shortens a WAV whose data chunk runs past the end of the file; its log then reads
+// "data : 44100 (should be 22006)". Sizes 0 and 0xFFFFFFFF are placeholders of streaming writers, not
+// truncation. Returns the announced and the available byte counts, or {0, 0} if not truncated.
+std::pair<long long, long long> logged_truncation(SNDFILE* file) {
+  std::string log(8192, '\0');
   const int n = sf_command(file, SFC_GET_LOG_INFO, log.data(), static_cast<int>(log.size()));
   log.resize(static_cast<std::size_t>(std::max(n, 0)));
-  return log.find("larger than file") != std::string::npos || log.find("truncated") != std::string::npos;
+  const std::size_t at = log.find("data : ");
+  if (at == std::string::npos) return {0, 0};
+  long long announced = 0, available = 0;
+  if (std::sscanf(log.c_str() + at, "data : %lld (should be %lld)", &announced, &available) == 2 &&
+      announced > available && announced != 0 && announced != 0xFFFFFFFFLL)
+    return {announced, available};
+  return {0, 0};
 }
 
 }  // namespace
@@ -83,8 +93,9 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   AudioInfo out;
   SndfilePtr file = open_checked(path, info, out);
   const std::string name = path.string();
-  if (log_reports_truncation(file.get()))
-    throw IoError(name + ": truncated: the data chunk runs past the end of the file");
+  if (const auto [announced, available] = logged_truncation(file.get()); announced > 0)
+    throw IoError(name + ": truncated: the header announces " + std::to_string(announced) + " data bytes, the file holds " +
+                  std::to_string(available));
 
   const auto channels = static_cast<std::size_t>(info.channels);
   std::vector<float> interleaved(block_frames * channels);

@@ -1,0 +1,112 @@
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "audio/beats.h"
+#include "audio/onset.h"
+#include "core/beat_metrics.h"
+#include "core/error.h"
+#include "synth.h"
+
+using cadence::audio::BeatOptions;
+using cadence::audio::OnsetEnvelope;
+using cadence::audio::onset_strength;
+using cadence::audio::track_beats;
+
+namespace {
+constexpr double kRate = 22050.0;
+}
+
+// A click in digital silence enters the 46 ms analysis window's leading edge first, and the log
+// compression makes that faint edge count: its envelope peak (and beat) comes 7-13 ms early. The bound is
+// therefore one hop plus a quarter window (docs/music-analysis.md, "Timing").
+TEST_CASE("click trains: beats within one hop + a quarter window of the clicks, tempo within 5 %", "[audio][beats]") {
+  for (double bpm : {60.0, 120.0, 160.0}) {
+    INFO(bpm);
+    const auto truth = cadence::test::beat_grid(0.5, 19.5, {bpm});
+    const OnsetEnvelope env = onset_strength(cadence::test::click_track(truth, 20.0, kRate), kRate);
+    const auto track = track_beats(env);
+    CHECK(track.tempo_bpm == Approx(bpm).epsilon(0.05));
+    REQUIRE(track.beat_times_s.size() == truth.size());
+    const double bound_s = 1.0 / env.frames_per_s + 0.25 * 0.046;
+    for (double d : cadence::nearest_offsets_s(truth, track.beat_times_s)) CHECK(std::abs(d) <= bound_s);
+    CHECK(track.beat_strength.size() == track.beat_times_s.size());
+  }
+}
+
+TEST_CASE("a drum pattern: F-measure 1 at +-70 ms and downbeats on the kicks' bars", "[audio][beats]") {
+  const auto truth = cadence::test::beat_grid(0.25, 23.5, {100.0});
+  const OnsetEnvelope env = onset_strength(cadence::test::drum_pattern(truth, 24.0, kRate), kRate);
+  const auto track = track_beats(env);
+  CHECK(cadence::beat_f_measure(truth, track.beat_times_s, 0.070) > 0.97);
+  CHECK(track.tempo_bpm == Approx(100.0).epsilon(0.02));
+}
+
+TEST_CASE("a tempo change 90 -> 120 BPM is followed within two beats", "[audio][beats]") {
+  const auto truth = cadence::test::beat_grid(0.3, 39.5, {90.0, 120.0}, {20.0});
+  const OnsetEnvelope env = onset_strength(cadence::test::click_track(truth, 40.0, kRate), kRate);
+  const auto track = track_beats(env);
+  CHECK(cadence::beat_f_measure(truth, track.beat_times_s, 0.070) > 0.95);
+}
+
+TEST_CASE("the recording level does not move the beats", "[audio][beats]") {
+  const auto truth = cadence::test::beat_grid(0.3, 15.5, {100.0});
+  const auto loud = cadence::test::drum_pattern(truth, 16.0, kRate);
+  auto quiet = loud;
+  for (float& v : quiet) v *= 0.1f;  // -20 dB
+  const auto a = track_beats(onset_strength(loud, kRate));
+  const auto b = track_beats(onset_strength(quiet, kRate));
+  REQUIRE(a.beat_times_s.size() == b.beat_times_s.size());
+  for (std::size_t i = 0; i < a.beat_times_s.size(); ++i) CHECK(a.beat_times_s[i] == Approx(b.beat_times_s[i]).margin(0.011));
+}
+
+TEST_CASE("leading silence: the first beat is on the first onset of the music", "[audio][beats]") {
+  const auto truth = cadence::test::beat_grid(4.0, 19.5, {110.0});
+  const OnsetEnvelope env = onset_strength(cadence::test::drum_pattern(truth, 20.0, kRate), kRate);
+  // drum_pattern adds a soft chord everywhere; mute the first 4 s so they are truly silent.
+  auto x = cadence::test::drum_pattern(truth, 20.0, kRate);
+  std::fill(x.begin(), x.begin() + static_cast<long>(3.95 * kRate), 0.0f);
+  const auto track = track_beats(onset_strength(x, kRate));
+  REQUIRE_FALSE(track.beat_times_s.empty());
+  CHECK(track.beat_times_s.front() == Approx(4.0).margin(0.07));
+  CHECK(cadence::beat_f_measure(truth, track.beat_times_s, 0.070) > 0.97);
+}
+
+TEST_CASE("accented bars give downbeats and the meter", "[audio][beats]") {
+  for (int meter : {3, 4}) {
+    INFO(meter);
+    const auto truth = cadence::test::beat_grid(0.5, 23.5, {120.0});
+    std::vector<float> x(static_cast<std::size_t>(24.0 * kRate), 0.0f);
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      cadence::test::add_click(x, kRate, truth[i], 0.4, 2000.0);
+      if (i % static_cast<std::size_t>(meter) == 1) cadence::test::add_click(x, kRate, truth[i], 0.8, 70.0);
+    }
+    const auto track = track_beats(onset_strength(x, kRate));
+    REQUIRE(track.beats_per_bar == meter);
+    REQUIRE_FALSE(track.downbeat_times_s.empty());
+    CHECK(track.downbeat_times_s.front() == Approx(truth[1]).margin(0.03));
+  }
+}
+
+TEST_CASE("silence: tempo 0, no beats, no exception", "[audio][beats]") {
+  const OnsetEnvelope env = onset_strength(std::vector<float>(static_cast<std::size_t>(5 * kRate), 0.0f), kRate);
+  const auto track = track_beats(env);
+  CHECK(track.tempo_bpm == 0.0);
+  CHECK(track.beat_times_s.empty());
+  CHECK(track.downbeat_times_s.empty());
+}
+
+TEST_CASE("a precomputed envelope is accepted and bad options are rejected", "[audio][beats]") {
+  OnsetEnvelope env{50.0, std::vector<double>(1000, 0.0), {}};
+  for (std::size_t i = 10; i < env.values.size(); i += 25) env.values[i] = 1.0;  // 120 BPM at 50 frames/s
+  const auto track = track_beats(env);
+  CHECK(track.tempo_bpm == Approx(120.0).epsilon(0.02));
+  BeatOptions o;
+  o.tightness = 0.0;
+  REQUIRE_THROWS_WITH(track_beats(env, o), Catch::Contains("tightness=0"));
+  o = {};
+  o.silence_threshold = 1.5;
+  REQUIRE_THROWS_WITH(track_beats(env, o), Catch::Contains("silence_threshold=1.5"));
+}

@@ -1,0 +1,124 @@
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "audio/onset.h"
+#include "core/error.h"
+#include "synth.h"
+
+using cadence::audio::OnsetEnvelope;
+using cadence::audio::OnsetOptions;
+using cadence::audio::OnsetProcessor;
+using cadence::audio::onset_strength;
+
+namespace {
+
+// Frames that are local maxima above half the envelope's maximum.
+std::vector<double> peak_times(const OnsetEnvelope& env) {
+  const double mx = *std::max_element(env.values.begin(), env.values.end());
+  std::vector<double> out;
+  for (std::size_t i = 1; i + 1 < env.values.size(); ++i)
+    if (env.values[i] > 0.5 * mx && env.values[i] >= env.values[i - 1] && env.values[i] > env.values[i + 1])
+      out.push_back(env.time_s(i));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the frame rate is about 100 frames/s at any sample rate", "[audio][onset]") {
+  for (double rate : {8000.0, 22050.0, 44100.0, 48000.0, 96000.0, 192000.0}) {
+    INFO(rate);
+    OnsetProcessor p(rate);
+    std::vector<float> x(static_cast<std::size_t>(rate), 0.0f);
+    p.push(x);
+    const OnsetEnvelope env = p.finish();
+    CHECK(env.frames_per_s == Approx(100.0).epsilon(0.01));
+    CHECK(env.values.size() == Approx(env.frames_per_s).margin(2.0));
+    CHECK(p.analysis_rate_hz() <= 32000.0);
+  }
+}
+
+// Clicks in digital silence peak up to a quarter window early (see test_beats.cpp).
+TEST_CASE("each click gives one envelope peak within one frame + a quarter window of it", "[audio][onset]") {
+  for (double rate : {22050.0, 44100.0}) {
+    INFO(rate);
+    const auto beats = cadence::test::beat_grid(0.5, 9.5, {120.0});
+    const auto x = cadence::test::click_track(beats, 10.0, rate);
+    const OnsetEnvelope env = onset_strength(x, rate);
+    const auto peaks = peak_times(env);
+    REQUIRE(peaks.size() == beats.size());
+    for (std::size_t i = 0; i < beats.size(); ++i) CHECK(std::abs(peaks[i] - beats[i]) <= 1.0 / env.frames_per_s + 0.25 * 0.046);
+  }
+}
+
+TEST_CASE("the envelope barely depends on the recording level", "[audio][onset]") {
+  const auto beats = cadence::test::beat_grid(0.5, 5.5, {100.0});
+  auto loud = cadence::test::drum_pattern(beats, 6.0, 22050.0);
+  auto quiet = loud;
+  for (float& v : quiet) v *= 0.1f;  // -20 dB
+  const OnsetEnvelope a = onset_strength(loud, 22050.0);
+  const OnsetEnvelope b = onset_strength(quiet, 22050.0);
+  REQUIRE(a.values.size() == b.values.size());
+  double ab = 0.0, aa = 0.0, bb = 0.0;
+  for (std::size_t i = 0; i < a.values.size(); ++i) {
+    ab += a.values[i] * b.values[i];
+    aa += a.values[i] * a.values[i];
+    bb += b.values[i] * b.values[i];
+  }
+  CHECK(ab / std::sqrt(aa * bb) > 0.9);
+}
+
+TEST_CASE("streaming in blocks equals one push", "[audio][onset]") {
+  const auto x = cadence::test::drum_pattern(cadence::test::beat_grid(0.2, 3.8, {130.0}), 4.0, 44100.0);
+  const OnsetEnvelope whole = onset_strength(x, 44100.0);
+  OnsetProcessor p(44100.0);
+  for (std::size_t s = 0; s < x.size(); s += 1000) p.push(std::span<const float>(x).subspan(s, std::min<std::size_t>(1000, x.size() - s)));
+  const OnsetEnvelope blocks = p.finish();
+  REQUIRE(blocks.values.size() == whole.values.size());
+  for (std::size_t i = 0; i < whole.values.size(); ++i) CHECK(blocks.values[i] == Approx(whole.values[i]).margin(1e-4));
+}
+
+TEST_CASE("silence gives an all-zero envelope", "[audio][onset]") {
+  const std::vector<float> x(22050 * 2, 0.0f);
+  const OnsetEnvelope env = onset_strength(x, 22050.0);
+  REQUIRE_FALSE(env.values.empty());
+  CHECK(*std::max_element(env.values.begin(), env.values.end()) == 0.0);
+}
+
+TEST_CASE("the bass envelope sees a kick more than a hi-hat click", "[audio][onset]") {
+  std::vector<float> x(22050 * 3, 0.0f);
+  cadence::test::add_click(x, 22050.0, 1.0, 0.5, 6000.0);  // high click at 1 s
+  cadence::test::add_click(x, 22050.0, 2.0, 0.5, 80.0);    // bass thump at 2 s
+  const OnsetEnvelope env = onset_strength(x, 22050.0);
+  REQUIRE(env.low_values.size() == env.values.size());
+  const auto peak = [&](const std::vector<double>& v, double t) {
+    const auto c = static_cast<long>(std::lround(t * env.frames_per_s));
+    return *std::max_element(v.begin() + c - 3, v.begin() + c + 4);
+  };
+  // Share of the bass bands in the onset: larger for the thump than for the click.
+  CHECK(peak(env.low_values, 2.0) / peak(env.values, 2.0) > 2.0 * peak(env.low_values, 1.0) / peak(env.values, 1.0));
+}
+
+TEST_CASE("bad onset options and sample rates are rejected with their names", "[audio][onset]") {
+  OnsetOptions o;
+  o.frames_per_s = 10.0;
+  REQUIRE_THROWS_WITH(OnsetProcessor(22050.0, o), Catch::Contains("frames_per_s=10"));
+  o = {};
+  o.max_filter_bands = 2;
+  REQUIRE_THROWS_WITH(OnsetProcessor(22050.0, o), Catch::Contains("max_filter_bands=2"));
+  o = {};
+  o.bands_per_octave = 0;
+  REQUIRE_THROWS_WITH(OnsetProcessor(22050.0, o), Catch::Contains("bands_per_octave=0"));
+  REQUIRE_THROWS_WITH(OnsetProcessor(4000.0), Catch::Contains("sample_rate_hz=4000"));
+}
+
+TEST_CASE("validate_envelope names the bad field", "[audio][onset]") {
+  OnsetEnvelope env{0.0, {1.0}, {}};
+  REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("frames_per_s=0"));
+  env = {100.0, {1.0, -2.0}, {}};
+  REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("values[1]"));
+  env = {100.0, {1.0, 2.0}, {1.0}};
+  REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("low_values has 1 frames"));
+}
