@@ -5,16 +5,18 @@ add_library(cadence_motion
   fk.cpp
   bvh.cpp
   motion_beats.cpp
+  annotation.cpp
 )
 add_library(cadence::motion ALIAS cadence_motion)
 target_include_directories(cadence_motion PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cadence>)
 target_compile_features(cadence_motion PUBLIC cxx_std_20)
-target_link_libraries(cadence_motion PUBLIC cadence::core Eigen3::Eigen PRIVATE cadence_warnings)
+target_link_libraries(cadence_motion PUBLIC cadence::core Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json cadence_warnings)
 set_target_properties(cadence_motion PROPERTIES EXPORT_NAME motion POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h
+install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h annotation.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/motion)

@@ -36,7 +36,9 @@ struct Extremum {
   bool peak = false;
 };
 
-void validate(const MotionBeatOptions& o) {
+}  // namespace
+
+void check_motion_beat_options(const MotionBeatOptions& o) {
   auto fail = [](const std::string& what) { throw ParameterError("motion beats: " + what); };
   if (!(o.window_s > 0.0) || !std::isfinite(o.window_s))
     fail("window_s=" + std::to_string(o.window_s) + " must be > 0");
@@ -54,6 +56,8 @@ void validate(const MotionBeatOptions& o) {
   if (!(o.section_s >= 5.0) || !std::isfinite(o.section_s))
     fail("section_s=" + std::to_string(o.section_s) + " must be >= 5");
 }
+
+namespace {
 
 // Gaussian smoothing with edge clamping; sigma in frames.
 VectorXd gaussian_smooth(const VectorXd& y, double sigma_frames) {
@@ -392,7 +396,7 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
 }
 
 MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options) {
-  validate(options);
+  check_motion_beat_options(options);
   FkOptions fk;
   fk.include_end_sites = true;
   fk.relative_to_root = true;
@@ -401,7 +405,7 @@ MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& o
 
 MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double frame_time_s,
                                             const MotionBeatOptions& o) {
-  validate(o);
+  check_motion_beat_options(o);
   if (!(frame_time_s > 0.0) || !std::isfinite(frame_time_s))
     throw ParameterError("motion beats: frame_time_s=" + std::to_string(frame_time_s) + " must be > 0");
   if (!points.allFinite()) throw ParameterError("motion beats: the point positions contain NaN or Inf");

@@ -110,6 +110,9 @@ struct MotionBeats {
                                          // of the points between consecutive beats, (file units / s)^2 / 2
 };
 
+// Throws ParameterError naming the first option out of range.
+void check_motion_beat_options(const MotionBeatOptions& options);
+
 // Beats of a clip: FK relative to the root (End Sites included), then detect_motion_beats_from_points.
 // Throws ParameterError for options out of range.
 MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options = {});
