@@ -8,6 +8,7 @@
 #include "cli/command.h"
 #include "core/error.h"
 // Subcommands (one file each):
+#include "cli/cmd_analyze.h"
 
 int main(int argc, char** argv) {
   using namespace cadence::cli;
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::vector<Command> commands = {
+      add_analyze(app),
   };
 
   try {

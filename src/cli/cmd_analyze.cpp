@@ -1,0 +1,87 @@
+#include "cli/cmd_analyze.h"
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+
+namespace cadence::cli {
+
+nlohmann::json analysis_json(const audio::MusicAnalysis& a, const std::string& file, bool with_envelope) {
+  nlohmann::json j = {{"file", file},
+                      {"tempo_bpm", a.tempo_bpm},
+                      {"beat_count", a.beat_times_s.size()},
+                      {"beat_times_s", a.beat_times_s},
+                      {"downbeat_times_s", a.downbeat_times_s},
+                      {"beats_per_bar", a.beats_per_bar},
+                      {"beat_strength", a.beat_strength},
+                      {"tempo_curve", {{"times_s", a.tempo_curve_times_s}, {"tempo_bpm", a.tempo_curve_bpm}}},
+                      {"duration_s", a.duration_s},
+                      {"sample_rate_hz", a.sample_rate_hz},
+                      {"channels", a.channels},
+                      {"format", a.format},
+                      {"warnings", a.warnings}};
+  if (with_envelope) {
+    j["envelope"] = {{"frames_per_s", a.envelope.frames_per_s}, {"values", a.envelope.values}};
+    j["waveform"] = {{"points_per_s", a.waveform.points_per_s}, {"peak", a.waveform.peak}};
+  }
+  return j;
+}
+
+void setup_analyze(CLI::App& sub, AnalyzeCmdOptions& o) {
+  sub.add_option("music", o.music, "music file (WAV, FLAC, Ogg Vorbis/Opus, MP3; any rate 8-192 kHz)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub.add_option("--json", o.json_path, "write the analysis as JSON to this file ('-' = stdout)");
+  sub.add_option("--beats", o.beats_path, "write the beat times (s), one per line, to this file");
+  sub.add_flag("--envelope", o.envelope, "include the onset envelope and the waveform summary in the JSON");
+  sub.add_option("--min-bpm", o.min_bpm, "lowest tempo considered (BPM)")->capture_default_str();
+  sub.add_option("--max-bpm", o.max_bpm, "highest tempo considered (BPM)")->capture_default_str();
+  sub.add_option("--tempo-hint", o.tempo_hint_bpm, "expected tempo (BPM): centres the tempo prior here (0 = none)")
+      ->capture_default_str();
+}
+
+int run_analyze(const AnalyzeCmdOptions& o) {
+  audio::AnalyzeOptions options;
+  options.beats.tempo.min_bpm = o.min_bpm;
+  options.beats.tempo.max_bpm = o.max_bpm;
+  options.beats.tempo.tempo_hint_bpm = o.tempo_hint_bpm;
+  if (!o.json_path.empty() && o.json_path != "-") refuse_same_file(o.json_path, o.music);
+  if (!o.beats_path.empty()) refuse_same_file(o.beats_path, o.music);
+  const audio::MusicAnalysis a = audio::analyze_music(o.music, options);
+  for (const std::string& w : a.warnings) std::cerr << "warning: " << w << "\n";
+
+  if (!o.beats_path.empty()) {
+    write_file_atomically(o.beats_path, [&](std::ostream& out) {
+      out << std::fixed << std::setprecision(6);
+      for (double t : a.beat_times_s) out << t << "\n";
+    });
+  }
+  if (!o.json_path.empty()) {
+    const std::string text = analysis_json(a, o.music, o.envelope).dump(2) + "\n";
+    if (o.json_path == "-") {
+      std::cout << text;
+      return kExitOk;
+    }
+    write_file_atomically(o.json_path, [&](std::ostream& out) { out << text; });
+  }
+  std::cout << std::fixed << std::setprecision(2) << o.music << ": tempo " << a.tempo_bpm << " BPM, "
+            << a.beat_times_s.size() << " beats";
+  if (a.beats_per_bar > 0) std::cout << ", " << a.beats_per_bar << " beats per bar";
+  std::cout << ", " << std::setprecision(3) << a.duration_s << " s\n";
+  return kExitOk;
+}
+
+Command add_analyze(CLI::App& app) {
+  auto options = std::make_shared<AnalyzeCmdOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "analyze", "Analyze a music file: tempo, beats, downbeats, onset envelope (JSON with --json)");
+  setup_analyze(*sub, *options);
+  return {sub, [options] { return run_analyze(*options); }};
+}
+
+}  // namespace cadence::cli

@@ -1,0 +1,35 @@
+// `cadence analyze MUSIC [--json OUT] [--beats OUT.txt] [--envelope] [--min-bpm B] [--max-bpm B]
+// [--tempo-hint B]`: music analysis (audio/analyze.h). Prints the tempo and the beat count; --json writes
+// tempo_bpm, beat_times_s, downbeat_times_s, beats_per_bar, beat_strength, tempo curve, duration_s,
+// sample_rate_hz, channels (and, with --envelope, the onset envelope and the waveform summary);
+// --beats writes one beat time in seconds per line. Outputs are written atomically, never over MUSIC.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "audio/analyze.h"
+#include "cli/command.h"
+
+namespace cadence::cli {
+
+struct AnalyzeCmdOptions {
+  std::string music;           // the music file
+  std::string json_path;       // --json OUT ("-" = stdout); empty = none
+  std::string beats_path;      // --beats OUT.txt; empty = none
+  bool envelope = false;       // --envelope: include the onset envelope and waveform in the JSON
+  double min_bpm = 40.0;       // --min-bpm
+  double max_bpm = 240.0;      // --max-bpm
+  double tempo_hint_bpm = 0.0; // --tempo-hint (0 = none)
+};
+
+void setup_analyze(CLI::App& sub, AnalyzeCmdOptions& options);
+// Runs the analysis and writes the outputs; returns the exit code. Throws IoError/ParameterError.
+int run_analyze(const AnalyzeCmdOptions& options);
+Command add_analyze(CLI::App& app);
+
+// The JSON document (keys carry units). with_envelope adds "envelope" and "waveform".
+nlohmann::json analysis_json(const audio::MusicAnalysis& analysis, const std::string& file, bool with_envelope);
+
+}  // namespace cadence::cli
