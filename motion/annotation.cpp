@@ -215,6 +215,21 @@ const ClipAnnotation* MotionIndex::find(const std::string& relative_path) const 
   return nullptr;
 }
 
+ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats) {
+  ClipAnnotation clip;
+  clip.joint_names = motion.skeleton.names;
+  clip.skeleton_signature = skeleton_signature(motion.skeleton);
+  clip.fps = motion.fps();
+  clip.frame_time_s = motion.frame_time_s;
+  clip.frames = motion.frame_count();
+  clip.duration_s = motion.duration_s();
+  clip.beats = beats;
+  clip.beats.curve.resize(0);
+  return clip;
+}
+
+std::string clip_to_json_text(const ClipAnnotation& clip) { return clip_to_json(clip).dump(1) + "\n"; }
+
 std::string content_hash(const std::string& bytes) { return hash_string(fnv1a64(bytes.data(), bytes.size())); }
 
 std::string index_to_json(const MotionIndex& index) {
@@ -268,14 +283,8 @@ ClipAnnotation annotate_text(const std::string& text, const std::string& name, c
   clip.content_hash = content_hash(text);
   try {
     const Motion motion = parse_bvh(text, name);
-    clip.joint_names = motion.skeleton.names;
-    clip.skeleton_signature = skeleton_signature(motion.skeleton);
-    clip.fps = motion.fps();
-    clip.frame_time_s = motion.frame_time_s;
-    clip.frames = motion.frame_count();
-    clip.duration_s = motion.duration_s();
-    clip.beats = detect_motion_beats(motion, options);
-    clip.beats.curve.resize(0);
+    clip = describe_clip(motion, detect_motion_beats(motion, options));
+    clip.content_hash = content_hash(text);
   } catch (const ParameterError&) {
     throw;  // bad options are the caller's, not the clip's
   } catch (const Error& e) {

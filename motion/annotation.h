@@ -67,6 +67,13 @@ void save_index(const MotionIndex& index, const std::filesystem::path& path);
 // Parse and beat errors are caught into ClipAnnotation::error; path/size/mtime are left to the caller.
 ClipAnnotation annotate_text(const std::string& text, const std::string& name, const MotionBeatOptions& options);
 
+// The annotation of a clip already read and analysed (skeleton, frames, beats without the curve);
+// path, size, mtime and content hash are left to the caller.
+ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats);
+
+// One clip as a JSON object, with the keys of the index (e.g. for `cadence beats --json`).
+std::string clip_to_json_text(const ClipAnnotation& clip);
+
 // The content hash used by the index: "fnv1a64:" + 16 lower-case hex digits.
 std::string content_hash(const std::string& bytes);
 

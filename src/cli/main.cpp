@@ -8,7 +8,11 @@
 #include "cli/command.h"
 #include "core/error.h"
 // Subcommands (one file each):
+#include "cli/cmd_inspect.h"
 #include "cli/cmd_analyze.h"
+#include "cli/cmd_beats.h"
+#include "cli/cmd_annotate.h"
+#include "cli/cmd_report.h"
 
 int main(int argc, char** argv) {
   using namespace cadence::cli;
@@ -19,7 +23,11 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::vector<Command> commands = {
+      add_inspect(app),
       add_analyze(app),
+      add_beats(app),
+      add_annotate(app),
+      add_report(app),
   };
 
   try {
