@@ -1,6 +1,8 @@
 #include "motion/fk.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "motion/rotation.h"
@@ -145,6 +147,59 @@ void pose_points(const Skeleton& skeleton, const double* frame_row, const FkOpti
   thread_local FkPlan plan;
   build_plan(skeleton, plan);
   run_plan(skeleton, plan, frame_row, options, out_xyz);
+}
+
+Axis guess_world_up_axis(const Motion& motion) {
+  const Skeleton& skeleton = motion.skeleton;
+  const int frames = motion.frame_count();
+  const int joints = skeleton.joint_count();
+  if (frames == 0 || joints == 0) return guess_up_axis(skeleton);
+  constexpr int kMaxSamples = 64;
+  const int samples = std::min(frames, kMaxSamples);
+  const std::vector<int> part = torso_and_legs(skeleton);
+  FkOptions options;
+  options.include_end_sites = false;
+  std::vector<double> xyz(3 * static_cast<std::size_t>(joints));
+  Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> extents;
+  bool split = false;
+  for (int s = 0; s < samples; ++s) {
+    const int f = samples == 1 ? 0 : static_cast<int>(static_cast<long>(s) * (frames - 1) / (samples - 1));
+    pose_points(skeleton, motion.channels.row(f).data(), options, xyz.data());
+    Eigen::Vector3d torso = Eigen::Vector3d::Zero(), legs = Eigen::Vector3d::Zero();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    int torso_n = 0, legs_n = 0;
+    for (int j = 0; j < joints; ++j) {
+      const Eigen::Vector3d p(xyz[3 * static_cast<std::size_t>(j)], xyz[3 * static_cast<std::size_t>(j) + 1],
+                              xyz[3 * static_cast<std::size_t>(j) + 2]);
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      if (part[static_cast<std::size_t>(j)] > 0) {
+        torso += p;
+        ++torso_n;
+      } else if (part[static_cast<std::size_t>(j)] < 0) {
+        legs += p;
+        ++legs_n;
+      }
+    }
+    extents.push_back(hi - lo);
+    if (torso_n > 0 && legs_n > 0) {
+      const Eigen::Vector3d d = torso / torso_n - legs / legs_n;
+      if (d.norm() > 0.0) {
+        direction_sum += d.normalized();
+        split = true;
+      }
+    }
+  }
+  if (split && direction_sum.norm() > 0.0) return static_cast<Axis>(dominant_axis(direction_sum));
+  Eigen::Vector3d median_extent;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> values;
+    for (const auto& e : extents) values.push_back(e[a]);
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+    median_extent[a] = values[values.size() / 2];
+  }
+  return static_cast<Axis>(dominant_axis(median_extent));
 }
 
 }  // namespace cadence::motion

@@ -26,4 +26,11 @@ int fk_point_count(const Skeleton& skeleton, const FkOptions& options = {});
 // (3 * fk_point_count values). No allocation; the per-frame kernel behind forward_kinematics.
 void pose_points(const Skeleton& skeleton, const double* frame_row, const FkOptions& options, double* out_xyz);
 
+// The world up axis of the animation: over up to 64 evenly spaced frames, the mean direction from the
+// legs' centroid to the torso's centroid (motion/skeleton.h torso_and_legs), its dominant axis. Turning
+// about the vertical cancels the horizontal parts; the vertical part keeps its sign. Without a
+// torso/legs split: the axis of the largest median extent. A clip without frames gives the rest pose's
+// guess_up_axis.
+Axis guess_world_up_axis(const Motion& motion);
+
 }  // namespace cadence::motion

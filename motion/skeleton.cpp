@@ -71,17 +71,15 @@ Eigen::Vector3d rest_extent(const Skeleton& skeleton) {
   return hi - lo;
 }
 
-Axis guess_up_axis(const Skeleton& skeleton) {
-  // A T-pose is about as wide (arm span) as it is tall, so the bounding box alone cannot tell the up
-  // axis from the lateral one. Instead: at the first joint with several children (the hips), the
-  // largest child subtree is the torso (spine, arms, head) and the others are the legs; the axis
-  // along which the torso's centroid lies furthest from the legs' centroid is the up axis.
+std::vector<int> torso_and_legs(const Skeleton& skeleton) {
+  // At the first joint with several children (the hips), the largest child subtree is the torso
+  // (spine, arms, head) and the other child subtrees are the legs.
   const int joints = skeleton.joint_count();
-  if (joints < 2) return Axis::Y;
-  const std::vector<Eigen::Vector3d> points = rest_points(skeleton);
+  std::vector<int> part(static_cast<std::size_t>(joints), 0);
+  if (joints < 2) return part;
   std::vector<int> subtree(static_cast<std::size_t>(joints), 1);
-  for (int j = joints - 1; j > 0; --j) subtree[static_cast<std::size_t>(skeleton.parents[static_cast<std::size_t>(j)])] += subtree[static_cast<std::size_t>(j)];
-  std::vector<int> owner(static_cast<std::size_t>(joints), -1);  // the branch joint's child each joint hangs under
+  for (int j = joints - 1; j > 0; --j)
+    subtree[static_cast<std::size_t>(skeleton.parents[static_cast<std::size_t>(j)])] += subtree[static_cast<std::size_t>(j)];
   int branch = 0;
   while (true) {
     int children = 0, only_child = -1;
@@ -94,37 +92,49 @@ Axis guess_up_axis(const Skeleton& skeleton) {
     branch = only_child;
   }
   int torso = -1;
-  for (int j = branch + 1; j < joints; ++j) {
-    const int p = skeleton.parents[static_cast<std::size_t>(j)];
-    owner[static_cast<std::size_t>(j)] = (p == branch) ? j : (p > branch ? owner[static_cast<std::size_t>(p)] : -1);
-    if (p == branch && (torso < 0 || subtree[static_cast<std::size_t>(j)] > subtree[static_cast<std::size_t>(torso)])) torso = j;
+  for (int j = branch + 1; j < joints; ++j)
+    if (skeleton.parents[static_cast<std::size_t>(j)] == branch &&
+        (torso < 0 || subtree[static_cast<std::size_t>(j)] > subtree[static_cast<std::size_t>(torso)]))
+      torso = j;
+  if (torso < 0) return part;
+  // Subtrees are contiguous in depth-first order: child c covers [c, c + subtree[c]).
+  for (int c = branch + 1; c < joints; c += subtree[static_cast<std::size_t>(c)]) {
+    if (skeleton.parents[static_cast<std::size_t>(c)] != branch) break;
+    for (int j = c; j < c + subtree[static_cast<std::size_t>(c)]; ++j) part[static_cast<std::size_t>(j)] = (c == torso) ? 1 : -1;
   }
-  Eigen::Vector3d torso_sum = Eigen::Vector3d::Zero(), legs_sum = Eigen::Vector3d::Zero();
+  return part;
+}
+
+int dominant_axis(const Eigen::Vector3d& v) {
+  const Eigen::Vector3d a = v.cwiseAbs();
+  int best = 1;  // Y wins ties
+  for (int axis : {0, 2})
+    if (a[axis] > a[best] * (1.0 + 1e-9)) best = axis;
+  return best;
+}
+
+Axis guess_up_axis(const Skeleton& skeleton) {
+  // A T-pose is about as wide (arm span) as it is tall, so the bounding box alone cannot tell the up
+  // axis from the lateral one; the torso's centroid lies above the legs' centroid along the up axis.
+  const std::vector<int> part = torso_and_legs(skeleton);
+  const std::vector<Eigen::Vector3d> points = rest_points(skeleton);
+  Eigen::Vector3d torso = Eigen::Vector3d::Zero(), legs = Eigen::Vector3d::Zero();
   int torso_n = 0, legs_n = 0;
-  for (int j = branch + 1; j < joints; ++j) {
-    const int o = owner[static_cast<std::size_t>(j)];
-    if (o < 0) continue;
-    if (o == torso) {
-      torso_sum += points[static_cast<std::size_t>(j)];
+  for (std::size_t j = 0; j < part.size(); ++j) {
+    if (part[j] > 0) {
+      torso += points[j];
       ++torso_n;
-    } else {
-      legs_sum += points[static_cast<std::size_t>(j)];
+    } else if (part[j] < 0) {
+      legs += points[j];
       ++legs_n;
     }
   }
   if (torso_n > 0 && legs_n > 0) {
-    const Eigen::Vector3d d = (torso_sum / torso_n - legs_sum / legs_n).cwiseAbs();
-    int best = 1;
-    for (int axis : {0, 2})
-      if (d[axis] > d[best] * (1.0 + 1e-9)) best = axis;
-    if (d[best] > 0.0) return static_cast<Axis>(best);
+    const Eigen::Vector3d d = torso / torso_n - legs / legs_n;
+    if (d.norm() > 0.0) return static_cast<Axis>(dominant_axis(d));
   }
-  // No torso/legs split (a chain, or a single branch): fall back to the tallest extent, Y on ties.
-  const Eigen::Vector3d extent = rest_extent(skeleton);
-  int best = 1;
-  for (int axis : {0, 2})
-    if (extent[axis] > extent[best] * (1.0 + 1e-9)) best = axis;
-  return static_cast<Axis>(best);
+  // No torso/legs split (a chain, or one branch): the tallest extent, Y on ties.
+  return static_cast<Axis>(dominant_axis(rest_extent(skeleton)));
 }
 
 double rest_height(const Skeleton& skeleton, Axis up) {

@@ -41,8 +41,11 @@ void index_channels(Skeleton& skeleton);
 
 enum class Axis : std::uint8_t { X = 0, Y = 1, Z = 2 };
 
-// The world axis along which the rest pose (all channels zero, offsets only) is tallest: the up axis
-// guess of `cadence inspect`. Ties and flat skeletons give Y (the BVH default).
+// The up axis of the rest pose (all channels zero, offsets only): the axis along which the torso's
+// centroid lies furthest from the legs' centroid (see torso_and_legs); the tallest extent for skeletons
+// without that split. Ties and flat skeletons give Y (the BVH default). guess_world_up_axis in
+// motion/fk.h reads the up axis off the animated frames instead (refits often stand Y-up at rest but
+// are rotated Z-up by the root channels).
 Axis guess_up_axis(const Skeleton& skeleton);
 const char* axis_name(Axis axis);
 
@@ -53,5 +56,11 @@ std::vector<Eigen::Vector3d> rest_points(const Skeleton& skeleton);
 Eigen::Vector3d rest_extent(const Skeleton& skeleton);
 // Character height: the rest pose's extent along `up` (file units).
 double rest_height(const Skeleton& skeleton, Axis up);
+
+// Per joint: +1 in the torso (the largest child subtree of the first joint with several children,
+// i.e. the hips), -1 in the other subtrees of that joint (the legs), 0 above it. All 0 for a chain.
+std::vector<int> torso_and_legs(const Skeleton& skeleton);
+// 0, 1 or 2 for the largest |component| of v; Y on ties.
+int dominant_axis(const Eigen::Vector3d& v);
 
 }  // namespace cadence::motion

@@ -154,3 +154,31 @@ TEST_CASE("FK keeps bone lengths on the bundled clips", "[motion][fk]") {
     CHECK(worst <= 1e-6);
   }
 }
+
+TEST_CASE("world up axis follows the root rotation, rest up axis does not", "[motion][fk]") {
+  // Stands along Y at rest; the root's Xrotation of 90 degrees turns Y into Z in every frame.
+  const std::string text =
+      "HIERARCHY\nROOT hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+      " JOINT lleg\n {\n  OFFSET 1 -4 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "  End Site\n  {\n   OFFSET 0 -4 0\n  }\n }\n"
+      " JOINT rleg\n {\n  OFFSET -1 -4 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "  End Site\n  {\n   OFFSET 0 -4 0\n  }\n }\n"
+      " JOINT spine\n {\n  OFFSET 0 3 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "  JOINT larm\n  {\n   OFFSET 9 3 0\n   CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "   End Site\n   {\n    OFFSET 1 0 0\n   }\n  }\n"
+      "  JOINT rarm\n  {\n   OFFSET -9 3 0\n   CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "   End Site\n   {\n    OFFSET -1 0 0\n   }\n  }\n }\n}\n"
+      "MOTION\nFrames: 3\nFrame Time: 0.1\n"
+      "0 0 0 0 0 90 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n"
+      "5 0 0 0 0 90 10 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n"
+      "9 0 0 0 0 90 0 0 0 20 0 0 0 0 0 0 0 0 0 0 0\n";
+  const Motion m = parse_bvh(text, "zup.bvh");
+  CHECK(guess_up_axis(m.skeleton) == Axis::Y);
+  CHECK(guess_world_up_axis(m) == Axis::Z);
+  Motion upright = m;
+  upright.channels.col(5).setZero();
+  CHECK(guess_world_up_axis(upright) == Axis::Y);
+  Motion empty = m;
+  empty.channels.resize(0, m.channels.cols());
+  CHECK(guess_world_up_axis(empty) == Axis::Y);
+}

@@ -114,3 +114,13 @@ TEST_CASE("every shared clip keeps its bone lengths in every frame", "[motion][s
     CHECK(worst_bone_length_error(m) <= 1e-6);
   }
 }
+
+TEST_CASE("shared clips: the up axis guess matches the README (refits Z-up, the others Y-up)", "[motion][shared]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  for (const auto& clip : shared_clips(shared)) {
+    const std::string name = clip.filename().string();
+    INFO(name);
+    const bool z_up = name.find("_poses") != std::string::npos || name.rfind("Easy_01", 0) == 0;
+    CHECK(guess_world_up_axis(read_bvh(clip)) == (z_up ? Axis::Z : Axis::Y));
+  }
+}

@@ -1,0 +1,37 @@
+# tests_cli: the subcommands' option parsing and output (Catch2), and CTest entries that run the
+# `cadence` binary on tiny fixtures and check its exit code and output.
+add_executable(tests_cli
+  cli_fixture.h
+  test_inspect.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_inspect.cpp
+)
+target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(tests_cli PRIVATE cadence::motion cadence_catch_main CLI11::CLI11
+  nlohmann_json::nlohmann_json cadence_warnings)
+catch_discover_tests(tests_cli)
+
+# cadence_cli_test(NAME EXIT_CODE REGEX ARGS...): runs `cadence ARGS...`, passes when it exits with
+# EXIT_CODE and its stdout + stderr match REGEX (run_expect.cmake checks both).
+function(cadence_cli_test name exit_code regex)
+  add_test(NAME cli.${name}
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cadence> -DEXPECT_CODE=${exit_code} "-DEXPECT_REGEX=${regex}"
+            "-DARGS=${ARGN}" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()
+
+set(fixtures ${PROJECT_SOURCE_DIR}/tests/data)
+cadence_cli_test(help 0 "Subcommands:.*inspect" --help)
+cadence_cli_test(version 0 "cadence [0-9]+\\.[0-9]+\\.[0-9]+" --version)
+cadence_cli_test(no_subcommand 2 "subcommand" )
+cadence_cli_test(inspect_text 0 "joints: +2 .*frames: +3.*frame time: +0\\.0333333 s.*Hips.*Chest"
+  inspect ${fixtures}/two_joint.bvh)
+cadence_cli_test(inspect_json 0 "\"frame_count\": 3,.*\"frame_time_s\": 0\\.0333333,.*\"joint_count\": 2,"
+  inspect --json ${fixtures}/two_joint.bvh)
+cadence_cli_test(inspect_mixed_orders 0 "rotation orders: ZYX x19, ZXY x12"
+  inspect ${PROJECT_SOURCE_DIR}/examples/db/131_01.bvh)
+cadence_cli_test(inspect_parse_error 1 "error: [^\n]*bad_few_numbers\\.bvh:20: frame 2: expected 9 numbers, found 8"
+  inspect ${fixtures}/bad_few_numbers.bvh)
+cadence_cli_test(inspect_missing_file 1 "error: [^\n]*no_such\\.bvh: cannot open"
+  inspect ${fixtures}/no_such.bvh)
+cadence_cli_test(inspect_missing_argument 2 "file is required" inspect)
+cadence_cli_test(inspect_unknown_option 2 "--frobnicate" inspect --frobnicate ${fixtures}/two_joint.bvh)
