@@ -1,0 +1,89 @@
+// The dance synthesizer end to end: usable clips -> beat graph -> plan (plan.h) -> time warp per
+// segment (time_warp.h) -> aligned, blended concatenation (blend.h) -> one Motion covering the music.
+//
+// Rendering: segment i plays its clip along the PCHIP time map through its knots (music beat time,
+// motion beat time), clamped to the clip (a clip that runs out holds its pose; the planner charges for
+// that); the first segment is played from the music start, the last to the music end, by linear
+// extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
+// and mixed with it over blend_window_s centred on the junction; planted feet are pinned during the
+// mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "motion/motion.h"
+#include "sync/plan.h"
+#include "sync/segments.h"
+#include "sync/time_warp.h"
+
+namespace cadence::sync {
+
+// A database clip before the skeleton check.
+struct ClipInput {
+  std::string name;                     // path relative to the database
+  motion::Motion motion;
+  std::vector<double> beat_times_s;     // motion beats (the motion's real accents), s
+  std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values, or empty
+};
+
+struct ClipDatabase {
+  motion::Skeleton skeleton;            // the output skeleton
+  motion::Axis up = motion::Axis::Y;    // its up axis (motion::guess_up_axis)
+  double body_height = 0.0;             // its rest height along up, file units
+  std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
+  std::vector<std::string> warnings;    // one per skipped clip, naming it and why
+};
+
+// Keeps the clips whose joint names match the output skeleton (`skeleton`, or when null the first clip
+// with at least 2 beats) and that have at least 2 motion beats; the rest are skipped with a warning.
+// Throws Error when no clip is usable.
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
+
+struct DanceOptions {
+  PlanOptions plan;
+  FeatureOptions features;
+  double blend_window_s = 0.3;          // junction blend window, s, > 0 (shrunk to 0.9 of the shortest
+                                        // adjacent beat interval when the music is faster)
+  double frame_time_s = 0.0;            // output frame time, s; 0: the first usable clip's
+  bool pin_feet = true;
+  double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...
+  double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
+};
+
+struct RenderedSegment {
+  TimeMap map;                 // music time -> clip time
+  double start_s = 0.0;        // the span of the output it owns (junction to junction)
+  double end_s = 0.0;
+  double min_speed = 0.0;      // instantaneous playback speed range over its span
+  double max_speed = 0.0;
+  double held_s = 0.0;         // output time during which the clip had run out (pose held)
+};
+
+struct DanceResult {
+  ClipDatabase database;
+  BeatGraph graph;
+  DancePlan plan;
+  std::vector<RenderedSegment> segments;
+  std::vector<double> junction_times_s;  // one per transition
+  double blend_window_s = 0.0;           // as used
+  motion::Motion motion;                 // the dance, on database.skeleton
+};
+
+// Renders a plan (see above). Throws ParameterError for bad options.
+std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips, const DancePlan& plan,
+                                             const MusicBeats& music, const PlanOptions& options);
+motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
+                            const std::vector<RenderedSegment>& segments, const DanceOptions& options);
+
+// The blend window actually used: blend_window_s, shrunk to 0.9 of the shortest music beat interval.
+double effective_blend_window_s(const MusicBeats& music, const DanceOptions& options);
+
+// Output frame time and frame count covering [0, music end]: ceil(duration / dt) + 1 frames.
+double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options);
+int output_frame_count(const MusicBeats& music, double frame_time_s);
+
+// All stages. Throws Error when there are too few usable beats, ParameterError for bad options.
+DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options = {});
+
+}  // namespace cadence::sync

@@ -1,0 +1,406 @@
+#include "sync/plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace cadence::sync {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Ranks of values scaled to [0, 1] (ties share the lowest rank); a single value gets 0.5.
+std::vector<double> quantiles(const std::vector<double>& values) {
+  std::vector<double> q(values.size(), 0.5);
+  if (values.size() < 2) return q;
+  std::vector<std::size_t> order(values.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  const double scale = 1.0 / static_cast<double>(values.size() - 1);
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    std::size_t first = r;
+    while (first > 0 && values[order[first - 1]] == values[order[r]]) --first;
+    q[order[r]] = static_cast<double>(first) * scale;
+  }
+  return q;
+}
+
+void validate(const PlanOptions& o) {
+  auto fail = [](const std::string& what) { throw ParameterError("plan: " + what); };
+  if (!(o.max_speed_change > 0.0 && o.max_speed_change <= 1.0))
+    fail("max_speed_change=" + std::to_string(o.max_speed_change) + " must be in (0, 1]");
+  if (o.jump_candidates < 1) fail("jump_candidates=" + std::to_string(o.jump_candidates) + " must be >= 1");
+  if (o.min_segment_beats < 1) fail("min_segment_beats=" + std::to_string(o.min_segment_beats) + " must be >= 1");
+  if (o.history_segments < 0) fail("history_segments must be >= 0");
+  if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
+  for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight})
+    if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
+}
+
+// The Markov part of the costs, shared by the planner and plan_cost.
+struct CostModel {
+  const BeatGraph& graph;
+  const MusicBeats& music;
+  const PlanOptions& options;
+  double lo, hi;
+  std::vector<double> music_quantile;  // empty: no intensity term
+
+  CostModel(const BeatGraph& g, const MusicBeats& m, const PlanOptions& o)
+      : graph(g), music(m), options(o), lo(min_speed_ratio(o)), hi(max_speed_ratio(o)) {
+    if (!m.strength.empty()) music_quantile = quantiles(m.strength);
+  }
+
+  // Continuing from state s at music beat j to state s + q at beat j + span; kInf if not allowed.
+  double step(int s, int j, int q, int span) const {
+    const int t = s + q;
+    const int j2 = j + span;
+    if (j2 >= static_cast<int>(music.beat_times_s.size())) return kInf;
+    if (t >= graph.first_state[static_cast<std::size_t>(graph.clip[static_cast<std::size_t>(s)]) + 1]) return kInf;
+    const double source = graph.time_s[static_cast<std::size_t>(t)] - graph.time_s[static_cast<std::size_t>(s)];
+    const double target = music.beat_times_s[static_cast<std::size_t>(j2)] - music.beat_times_s[static_cast<std::size_t>(j)];
+    const double r = source / target;
+    if (!(r >= lo * (1.0 - 1e-12) && r <= hi * (1.0 + 1e-12))) return kInf;
+    double cost = options.speed_weight * std::abs(std::log(r)) * span;
+    if (!music_quantile.empty()) {
+      double energy = 0.0;
+      for (int i = 0; i < q; ++i) energy += graph.energy_quantile[static_cast<std::size_t>(s + i)];
+      energy /= q;
+      cost += options.intensity_weight * std::abs(music_quantile[static_cast<std::size_t>(j2)] - energy) * span;
+    }
+    return cost;
+  }
+
+  double start(int s) const {
+    const double needed = music.beat_times_s.front() * lo;
+    return options.hold_weight * std::max(0.0, needed - graph.time_s[static_cast<std::size_t>(s)]);
+  }
+
+  double end(int s) const {
+    const double needed = std::max(0.0, music.duration_s - music.beat_times_s.back()) * lo;
+    const double available = graph.clip_duration_s[static_cast<std::size_t>(graph.clip[static_cast<std::size_t>(s)])] -
+                             graph.time_s[static_cast<std::size_t>(s)];
+    return options.hold_weight * std::max(0.0, needed - available);
+  }
+};
+
+// A segment of a surviving path: played from first_beat of its clip, started at music beat first_music.
+struct Node {
+  int clip = 0;
+  int first_beat = 0;
+  int first_music = 0;
+  int parent = -1;
+  int parent_last_beat = -1;  // where the parent segment ended (its last motion beat)
+};
+
+}  // namespace
+
+double min_speed_ratio(const PlanOptions& options) { return 1.0 / (1.0 + options.max_speed_change); }
+double max_speed_ratio(const PlanOptions& options) { return 1.0 + options.max_speed_change; }
+
+BeatGraph build_beat_graph(const std::vector<BeatClip>& clips, const std::vector<BeatFeatures>& features,
+                           const PlanOptions& options) {
+  validate(options);
+  if (clips.size() != features.size())
+    throw ParameterError("plan: " + std::to_string(clips.size()) + " clips but " + std::to_string(features.size()) +
+                         " feature sets");
+  BeatGraph g;
+  std::vector<double> energy;
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    const BeatClip& clip = clips[c];
+    if (features[c].values.rows() != static_cast<Eigen::Index>(clip.beat_times_s.size()))
+      throw ParameterError("plan: " + clip.name + ": features for " + std::to_string(features[c].values.rows()) +
+                           " beats but the clip has " + std::to_string(clip.beat_times_s.size()));
+    g.first_state.push_back(g.state_count());
+    g.clip_duration_s.push_back(clip.motion.duration_s());
+    const std::size_t n = clip.beat_times_s.size();
+    for (std::size_t b = 0; b < n; ++b) {
+      g.clip.push_back(static_cast<int>(c));
+      g.beat.push_back(static_cast<int>(b));
+      g.time_s.push_back(clip.beat_times_s[b]);
+      double e = 0.0;
+      if (!clip.energy_per_beat.empty()) e = clip.energy_per_beat[std::min(b, clip.energy_per_beat.size() - 1)];
+      energy.push_back(e);
+    }
+  }
+  g.first_state.push_back(g.state_count());
+  g.energy_quantile = quantiles(energy);
+
+  // Stack all features so the pairwise distances are one matrix product: |a - b|^2 = |a|^2 + |b|^2 - 2 a.b
+  const int states = g.state_count();
+  g.jumps.resize(static_cast<std::size_t>(states));
+  if (states == 0) return g;
+  const Eigen::Index dims = features.front().values.cols();
+  Eigen::MatrixXd all(states, dims);
+  int points = features.front().points;
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    if (features[c].values.rows() == 0) continue;
+    if (features[c].values.cols() != dims)
+      throw ParameterError("plan: " + clips[c].name + ": features have another skeleton's size");
+    all.middleRows(g.first_state[c], features[c].values.rows()) = features[c].values;
+  }
+  const Eigen::VectorXd norms = all.rowwise().squaredNorm();
+  const std::size_t k = static_cast<std::size_t>(options.jump_candidates);
+  constexpr Eigen::Index kBlock = 256;
+  std::vector<BeatGraph::Jump> candidates;
+  for (Eigen::Index start = 0; start < states; start += kBlock) {
+    const Eigen::Index rows = std::min(kBlock, states - start);
+    const Eigen::MatrixXd dots = all.middleRows(start, rows) * all.transpose();
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const int s = static_cast<int>(start + r);
+      candidates.clear();
+      for (int t = 0; t < states; ++t) {
+        if (g.clip[static_cast<std::size_t>(t)] == g.clip[static_cast<std::size_t>(s)] &&
+            std::abs(g.beat[static_cast<std::size_t>(t)] - g.beat[static_cast<std::size_t>(s)]) < 2)
+          continue;
+        const double d2 = std::max(0.0, norms[s] + norms[t] - 2.0 * dots(r, t));
+        candidates.push_back({t, std::sqrt(d2 / points)});
+      }
+      const std::size_t keep = std::min(k, candidates.size());
+      std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep), candidates.end(),
+                        [](const BeatGraph::Jump& a, const BeatGraph::Jump& b) {
+                          return a.cost < b.cost || (a.cost == b.cost && a.target < b.target);
+                        });
+      g.jumps[static_cast<std::size_t>(s)].assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep));
+    }
+  }
+  return g;
+}
+
+DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
+  validate(options);
+  const int beats = static_cast<int>(music.beat_times_s.size());
+  if (beats < 2) throw ParameterError("plan: the music has " + std::to_string(beats) + " beats; at least 2 are needed");
+  if (!music.strength.empty() && music.strength.size() != music.beat_times_s.size())
+    throw ParameterError("plan: " + std::to_string(music.strength.size()) + " beat strengths for " +
+                         std::to_string(beats) + " beats");
+  for (int j = 1; j < beats; ++j)
+    if (!(music.beat_times_s[static_cast<std::size_t>(j)] > music.beat_times_s[static_cast<std::size_t>(j - 1)]))
+      throw ParameterError("plan: music beat " + std::to_string(j) + " is not after the previous one");
+  const int states = graph.state_count();
+  if (states < 2) throw Error("too few usable motion beats: the database has " + std::to_string(states));
+
+  const CostModel model(graph, music, options);
+  const std::size_t S = static_cast<std::size_t>(states);
+  // Rolling arrival costs for beats j, j + 1, j + 2 (the 1:2 step reaches two beats ahead).
+  std::vector<std::vector<double>> D(3, std::vector<double>(S, kInf));
+  std::vector<std::vector<int>> D_node(3, std::vector<int>(S, -1));
+  std::vector<double> E(S);
+  std::vector<int> E_node(S), E_parent(S);
+  std::vector<int> d_pred(static_cast<std::size_t>(beats) * S, -1);   // (state << 2) | step code
+  std::vector<int> e_from(static_cast<std::size_t>(beats) * S, -1);   // jumped-from state
+  std::vector<float> e_paid(static_cast<std::size_t>(beats) * S, 0.0f);
+  std::vector<Node> nodes;
+  nodes.reserve(S * 4);
+
+  for (int s = 0; s < states; ++s) {
+    D[0][static_cast<std::size_t>(s)] = model.start(s);
+    D_node[0][static_cast<std::size_t>(s)] = static_cast<int>(nodes.size());
+    nodes.push_back({graph.clip[static_cast<std::size_t>(s)], graph.beat[static_cast<std::size_t>(s)], 0, -1, -1});
+  }
+
+  int last_reached = 0;
+  const double jitter_scale = options.seed_jitter / static_cast<double>(std::uint64_t{1} << 53);
+  for (int j = 0; j < beats; ++j) {
+    std::vector<double>& Dj = D[static_cast<std::size_t>(j % 3)];
+    std::vector<int>& Nj = D_node[static_cast<std::size_t>(j % 3)];
+    bool any = false;
+    for (std::size_t s = 0; s < S; ++s) any = any || std::isfinite(Dj[s]);
+    if (any) last_reached = j;
+    // A 1:2 step skips a beat, so only two empty beats in a row end every path.
+    if (!any && j > last_reached + 1) break;
+    E = Dj;
+    E_node = Nj;
+    std::fill(E_parent.begin(), E_parent.end(), -1);
+    // Jumps at beat j (not at the last beat: a segment needs two knots).
+    if (j + 1 < beats) {
+      for (int s = 0; s < states; ++s) {
+        const double base = Dj[static_cast<std::size_t>(s)];
+        if (!std::isfinite(base)) continue;
+        const Node& node = nodes[static_cast<std::size_t>(Nj[static_cast<std::size_t>(s)])];
+        if (j - node.first_music < options.min_segment_beats) continue;
+        const int clip = graph.clip[static_cast<std::size_t>(s)];
+        const int beat = graph.beat[static_cast<std::size_t>(s)];
+        for (const BeatGraph::Jump& jump : graph.jumps[static_cast<std::size_t>(s)]) {
+          const int t = jump.target;
+          const int t_clip = graph.clip[static_cast<std::size_t>(t)];
+          const int t_beat = graph.beat[static_cast<std::size_t>(t)];
+          // No segment twice in a row: not back into (or just past) the segment being played.
+          if (t_clip == clip && t_beat >= node.first_beat - 1 && t_beat <= beat + 1) continue;
+          double jitter = 0.0;
+          if (options.seed_jitter > 0.0)
+            jitter = static_cast<double>(splitmix64(options.seed ^ splitmix64(static_cast<std::uint64_t>(s) * 0x100000001ull +
+                                                                              static_cast<std::uint64_t>(t))) >> 11) *
+                     jitter_scale;
+          double paid = options.transition_weight * jump.cost * (1.0 + jitter) + options.jump_penalty;
+          if (base + paid >= E[static_cast<std::size_t>(t)]) continue;
+          if (options.reuse_penalty > 0.0) {
+            // Walk the surviving path's recent segments: [first_beat, last_beat] of each.
+            int last_beat = beat;
+            int id = Nj[static_cast<std::size_t>(s)];
+            for (int h = 0; h < options.history_segments && id >= 0; ++h) {
+              const Node& n = nodes[static_cast<std::size_t>(id)];
+              if (n.clip == t_clip && t_beat >= n.first_beat && t_beat <= last_beat) {
+                paid += options.reuse_penalty;
+                break;
+              }
+              last_beat = n.parent_last_beat;
+              id = n.parent;
+            }
+            if (base + paid >= E[static_cast<std::size_t>(t)]) continue;
+          }
+          E[static_cast<std::size_t>(t)] = base + paid;
+          E_parent[static_cast<std::size_t>(t)] = s;
+          e_paid[static_cast<std::size_t>(j) * S + static_cast<std::size_t>(t)] = static_cast<float>(paid);
+        }
+      }
+      for (int t = 0; t < states; ++t) {
+        const int s = E_parent[static_cast<std::size_t>(t)];
+        if (s < 0) continue;
+        e_from[static_cast<std::size_t>(j) * S + static_cast<std::size_t>(t)] = s;
+        E_node[static_cast<std::size_t>(t)] = static_cast<int>(nodes.size());
+        nodes.push_back({graph.clip[static_cast<std::size_t>(t)], graph.beat[static_cast<std::size_t>(t)], j,
+                         Nj[static_cast<std::size_t>(s)], graph.beat[static_cast<std::size_t>(s)]});
+      }
+    }
+    if (j + 1 == beats) break;
+    // Clear the row that beat j + 2 will use (it last held beat j - 1).
+    std::fill(D[static_cast<std::size_t>((j + 2) % 3)].begin(), D[static_cast<std::size_t>((j + 2) % 3)].end(), kInf);
+    struct Move {
+      int q, span, code;
+    };
+    Move moves[3] = {{1, 1, 1}, {2, 1, 2}, {1, 2, 3}};
+    for (int s = 0; s < states; ++s) {
+      const double base = E[static_cast<std::size_t>(s)];
+      if (!std::isfinite(base)) continue;
+      for (const Move& m : moves) {
+        if (m.code == 2 && !options.allow_double) continue;
+        if (m.code == 3 && !options.allow_half) continue;
+        const double c = model.step(s, j, m.q, m.span);
+        if (!std::isfinite(c)) continue;
+        const std::size_t row = static_cast<std::size_t>((j + m.span) % 3);
+        const std::size_t t = static_cast<std::size_t>(s + m.q);
+        if (base + c < D[row][t]) {
+          D[row][t] = base + c;
+          D_node[row][t] = E_node[static_cast<std::size_t>(s)];
+          d_pred[static_cast<std::size_t>(j + m.span) * S + t] = (s << 2) | m.code;
+        }
+      }
+    }
+  }
+
+  // Best final state, then backtrack knots.
+  const std::vector<double>& last = D[static_cast<std::size_t>((beats - 1) % 3)];
+  int best = -1;
+  double best_cost = kInf;
+  for (int s = 0; s < states; ++s) {
+    const double c = last[static_cast<std::size_t>(s)] + model.end(s);
+    if (c < best_cost) {
+      best_cost = c;
+      best = s;
+    }
+  }
+  if (best < 0) {
+    std::ostringstream msg;
+    msg << "too few usable motion beats for the music: no sequence of motion beats gets past music beat "
+        << last_reached << " (" << music.beat_times_s[static_cast<std::size_t>(last_reached)]
+        << " s) of " << beats << " with playback speed within [" << model.lo << ", " << model.hi << "] ("
+        << states << " motion beats in " << graph.clip_duration_s.size() << " usable clips)";
+    throw Error(msg.str());
+  }
+
+  struct Knot {
+    int music_beat, state;
+    bool starts_segment;
+    double paid;
+  };
+  std::vector<Knot> knots;
+  int j = beats - 1, s = best;
+  while (true) {
+    const std::size_t at = static_cast<std::size_t>(j) * S + static_cast<std::size_t>(s);
+    const int pred = d_pred[at];
+    if (pred < 0) {
+      knots.push_back({j, s, true, 0.0});
+      break;
+    }
+    const int u = pred >> 2;
+    const int code = pred & 3;
+    const int jp = j - (code == 3 ? 2 : 1);
+    knots.push_back({j, s, false, 0.0});
+    const std::size_t at_u = static_cast<std::size_t>(jp) * S + static_cast<std::size_t>(u);
+    const int from = e_from[at_u];
+    if (from >= 0) {
+      knots.push_back({jp, u, true, e_paid[at_u]});
+      s = from;
+    } else {
+      s = u;
+    }
+    j = jp;
+  }
+  std::reverse(knots.begin(), knots.end());
+
+  DancePlan plan;
+  plan.total_cost = best_cost;
+  plan.min_speed_ratio = model.lo;
+  plan.max_speed_ratio = model.hi;
+  for (std::size_t i = 0; i < knots.size(); ++i) {
+    const Knot& k = knots[i];
+    if (k.starts_segment) {
+      if (!plan.segments.empty()) {
+        PlanTransition tr;
+        tr.music_beat = k.music_beat;
+        tr.from_segment = static_cast<int>(plan.segments.size()) - 1;
+        const int from_state = plan.segments.back().source_beats.back() +
+                               graph.first_state[static_cast<std::size_t>(plan.segments.back().clip)];
+        tr.cost = kInf;
+        for (const BeatGraph::Jump& jump : graph.jumps[static_cast<std::size_t>(from_state)])
+          if (jump.target == k.state) tr.cost = jump.cost;
+        tr.weighted_cost = k.paid;
+        plan.transitions.push_back(tr);
+      }
+      plan.segments.push_back({graph.clip[static_cast<std::size_t>(k.state)], {}, {}, {}});
+    }
+    PlanSegment& seg = plan.segments.back();
+    seg.music_beats.push_back(k.music_beat);
+    seg.source_beats.push_back(graph.beat[static_cast<std::size_t>(k.state)]);
+  }
+  for (PlanSegment& seg : plan.segments) {
+    const int first = graph.first_state[static_cast<std::size_t>(seg.clip)];
+    for (std::size_t i = 0; i + 1 < seg.music_beats.size(); ++i) {
+      const double source = graph.time_s[static_cast<std::size_t>(first + seg.source_beats[i + 1])] -
+                            graph.time_s[static_cast<std::size_t>(first + seg.source_beats[i])];
+      const double target = music.beat_times_s[static_cast<std::size_t>(seg.music_beats[i + 1])] -
+                            music.beat_times_s[static_cast<std::size_t>(seg.music_beats[i])];
+      seg.speed_ratios.push_back(source / target);
+    }
+  }
+  return plan;
+}
+
+double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options) {
+  const CostModel model(graph, music, options);
+  double total = 0.0;
+  for (std::size_t i = 0; i < plan.segments.size(); ++i) {
+    const PlanSegment& seg = plan.segments[i];
+    const int first = graph.first_state[static_cast<std::size_t>(seg.clip)];
+    if (i == 0) total += model.start(first + seg.source_beats.front());
+    if (i + 1 == plan.segments.size()) total += model.end(first + seg.source_beats.back());
+    for (std::size_t k = 0; k + 1 < seg.music_beats.size(); ++k)
+      total += model.step(first + seg.source_beats[k], seg.music_beats[k], seg.source_beats[k + 1] - seg.source_beats[k],
+                          seg.music_beats[k + 1] - seg.music_beats[k]);
+  }
+  for (const PlanTransition& t : plan.transitions) total += options.transition_weight * t.cost + options.jump_penalty;
+  return total;
+}
+
+}  // namespace cadence::sync
