@@ -26,34 +26,39 @@ public:
   }
   void push(std::span<const float> block) {
     for (float x : block) {
-      // bucket of sample i: floor(i * points_per_s / rate)
-      const auto bucket = static_cast<std::size_t>(static_cast<double>(index_) * summary_.points_per_s / rate_);
-      if (bucket >= summary_.peak.size()) summary_.peak.resize(bucket + 1, 0.0f);
+      // Bucket i holds the samples s with floor(s * points_per_s / rate) == i.
+      if (index_ >= next_boundary_) {
+        summary_.peak.push_back(0.0f);
+        next_boundary_ = static_cast<std::size_t>(std::ceil(static_cast<double>(summary_.peak.size()) * rate_ / summary_.points_per_s));
+      }
       const float a = std::abs(x);
-      if (a > summary_.peak[bucket]) summary_.peak[bucket] = a;
-      if (a > peak_) peak_ = a;
+      float& bucket = summary_.peak.back();
+      bucket = std::max(bucket, a);
       ++index_;
     }
   }
   WaveformSummary take() { return std::move(summary_); }
-  float peak() const { return peak_; }
+  float peak() const {
+    return summary_.peak.empty() ? 0.0f : *std::max_element(summary_.peak.begin(), summary_.peak.end());
+  }
 
 private:
   double rate_;
   WaveformSummary summary_;
   std::size_t index_ = 0;
-  float peak_ = 0.0f;
+  std::size_t next_boundary_ = 0;
 };
 
 void finish_analysis(MusicAnalysis& out, OnsetProcessor& onset, WaveformAccumulator& wave,
                      const AnalyzeOptions& options, const std::string& name) {
   out.envelope = onset.finish();
+  const float peak = wave.peak();
   out.waveform = wave.take();
-  const double peak_dbfs = wave.peak() > 0.0f ? 20.0 * std::log10(static_cast<double>(wave.peak())) : -1000.0;
+  const double peak_dbfs = peak > 0.0f ? 20.0 * std::log10(static_cast<double>(peak)) : -1000.0;
   if (peak_dbfs < options.silence_dbfs) {
     std::ostringstream msg;
     msg << name << ": silent (peak ";
-    if (wave.peak() > 0.0f) msg << peak_dbfs << " dBFS";
+    if (peak > 0.0f) msg << peak_dbfs << " dBFS";
     else msg << "-inf dBFS";
     msg << "): no tempo, no beats";
     out.warnings.push_back(msg.str());

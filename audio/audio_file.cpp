@@ -101,6 +101,8 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   std::vector<float> interleaved(block_frames * channels);
   std::vector<float> mono(block_frames);
   const float inv_channels = 1.0f / static_cast<float>(channels);
+  const int subtype = info.format & SF_FORMAT_SUBMASK;
+  const bool floating = subtype == SF_FORMAT_FLOAT || subtype == SF_FORMAT_DOUBLE;
   std::int64_t decoded = 0;
   for (;;) {
     const sf_count_t got = sf_readf_float(file.get(), interleaved.data(), static_cast<sf_count_t>(block_frames));
@@ -109,6 +111,8 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
     const auto n = static_cast<std::size_t>(got);
     if (channels == 1) {
       std::copy_n(interleaved.begin(), n, mono.begin());
+    } else if (channels == 2) {
+      for (std::size_t i = 0; i < n; ++i) mono[i] = 0.5f * (interleaved[2 * i] + interleaved[2 * i + 1]);
     } else {
       for (std::size_t i = 0; i < n; ++i) {
         float sum = 0.0f;
@@ -116,8 +120,10 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
         mono[i] = sum * inv_channels;
       }
     }
-    for (std::size_t i = 0; i < n; ++i)
-      if (!std::isfinite(mono[i])) mono[i] = 0.0f;
+    // Only floating-point files can hold NaN or infinity; they would poison every later sum.
+    if (floating)
+      for (std::size_t i = 0; i < n; ++i)
+        if (!std::isfinite(mono[i])) mono[i] = 0.0f;
     decoded += got;
     sink(std::span<const float>(mono.data(), n));
   }

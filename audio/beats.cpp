@@ -97,14 +97,18 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
     period[t] = fps * kSecondsPerMinute / tempo.bpm_at(static_cast<double>(t) / fps);
   std::vector<double> cumulative(n, 0.0);
   std::vector<long> backlink(n, -1);
+  const double max_period = *std::max_element(period.begin(), period.end());
+  std::vector<double> log_interval(static_cast<std::size_t>(std::lround(2.0 * max_period)) + 2, 0.0);
+  for (std::size_t d = 1; d < log_interval.size(); ++d) log_interval[d] = std::log(static_cast<double>(d));
   for (std::size_t t = 0; t < n; ++t) {
     const double p = period[t];
+    const double log_p = std::log(p);
     const long lo = static_cast<long>(t) - static_cast<long>(std::lround(2.0 * p));
     const long hi = static_cast<long>(t) - static_cast<long>(std::lround(0.5 * p));
     double best = 0.0;  // a chain may start here (no predecessor) at no cost
     long arg = -1;
     for (long s = std::max(0L, lo); s <= hi; ++s) {
-      const double r = std::log(static_cast<double>(static_cast<long>(t) - s) / p);
+      const double r = log_interval[static_cast<std::size_t>(static_cast<long>(t) - s)] - log_p;
       const double c = cumulative[static_cast<std::size_t>(s)] - options.tightness * r * r;
       if (c > best) {
         best = c;

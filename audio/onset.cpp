@@ -6,6 +6,8 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/Core>
+
 #include "audio/audio_file.h"
 #include "audio/stft.h"
 #include "core/error.h"
@@ -37,25 +39,28 @@ void validate_options(const OnsetOptions& o, double sample_rate_hz) {
 
 // Integer-factor decimation with a Hann-windowed sinc low-pass of 2 K D + 1 taps, cut off at the output
 // Nyquist frequency. Linear phase with a delay of exactly K output samples, which is compensated, so the
-// output sample j sits at input sample j D.
+// output sample j sits at input sample j D. The kernel is symmetric and zero at every multiple of D
+// (except 0), so only the K (D - 1) non-zero tap pairs are evaluated.
 class Decimator {
 public:
   explicit Decimator(int factor) : factor_(static_cast<std::size_t>(factor)) {
-    const std::size_t half = kHalfTaps * factor_;
-    taps_.resize(2 * half + 1);
+    half_ = kHalfTaps * factor_;
     double sum = 0.0;
-    for (std::size_t i = 0; i < taps_.size(); ++i) {
-      const double k = static_cast<double>(i) - static_cast<double>(half);
-      const double x = k / static_cast<double>(factor_);
-      const double sinc = k == 0.0 ? 1.0 : std::sin(std::numbers::pi * x) / (std::numbers::pi * x);
-      const double w = 0.5 + 0.5 * std::cos(std::numbers::pi * k / static_cast<double>(half + 1));
-      taps_[i] = static_cast<float>(sinc * w);
-      sum += sinc * w;
+    std::vector<double> h(half_ + 1);
+    for (std::size_t k = 0; k <= half_; ++k) {
+      const double x = static_cast<double>(k) / static_cast<double>(factor_);
+      const double sinc = k == 0 ? 1.0 : std::sin(std::numbers::pi * x) / (std::numbers::pi * x);
+      const double w = 0.5 + 0.5 * std::cos(std::numbers::pi * static_cast<double>(k) / static_cast<double>(half_ + 1));
+      h[k] = sinc * w;
+      sum += k == 0 ? h[k] : 2.0 * h[k];
     }
-    for (float& t : taps_) t = static_cast<float>(t / sum);
-    // Pad the kernel to a multiple of 8 taps with zeros so the inner loop vectorizes.
-    while (taps_.size() % 8 != 0) taps_.push_back(0.0f);
-    buffer_.assign(half, 0.0f);  // x[-half .. -1] = 0
+    centre_tap_ = static_cast<float>(h[0] / sum);
+    for (std::size_t k = 1; k <= half_; ++k)
+      if (k % factor_ != 0) {
+        offsets_.push_back(k);
+        taps_.push_back(static_cast<float>(h[k] / sum));
+      }
+    buffer_.assign(half_, 0.0f);  // x[-half .. -1] = 0
   }
 
   template <class Sink>
@@ -68,25 +73,44 @@ public:
   template <class Sink>
   void finish(Sink&& sink) {
     const std::size_t outputs = (inputs_ + factor_ - 1) / factor_;
-    buffer_.insert(buffer_.end(), taps_.size(), 0.0f);
+    buffer_.insert(buffer_.end(), 2 * half_ + 1, 0.0f);
     run(sink, outputs);
   }
 
 private:
+  // Polyphase evaluation: the buffer is split into its D phases (x[m D + r]), so every tap becomes a
+  // contiguous, vectorizable multiply-add over all pending outputs. With half = K D and a tap at
+  // k = q D + r (0 < r < D), output j reads phase r at j + K + q and phase D - r at j + K - q - 1.
   template <class Sink>
   void run(Sink& sink, std::size_t max_outputs) {
-    const std::size_t len = taps_.size();
-    out_.clear();
-    while (produced_ < max_outputs && start_ + len <= buffer_.size()) {
-      const float* x = buffer_.data() + start_;
-      float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-      for (std::size_t k = 0; k < len; k += 8)
-        for (std::size_t j = 0; j < 8; ++j) acc[j] += taps_[k + j] * x[k + j];
-      out_.push_back(((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])));
-      start_ += factor_;
-      ++produced_;
+    const std::size_t available = buffer_.size() > start_ + 2 * half_ ? (buffer_.size() - start_ - 2 * half_ - 1) / factor_ + 1 : 0;
+    const std::size_t count = std::min(available, max_outputs - produced_);
+    if (count == 0) return;
+    const std::size_t phase_len = count + 2 * kHalfTaps + 1;
+    phases_.resize(factor_);
+    for (std::size_t r = 0; r < factor_; ++r) {
+      phases_[r].assign(phase_len, 0.0f);
+      for (std::size_t m = 0; m < phase_len; ++m) {
+        const std::size_t i = start_ + m * factor_ + r;
+        if (i < buffer_.size()) phases_[r][m] = buffer_[i];
+      }
     }
-    if (!out_.empty()) sink(std::span<const float>(out_.data(), out_.size()));
+    out_.assign(count, 0.0f);
+    float* y = out_.data();
+    {
+      const float* p0 = phases_[0].data() + kHalfTaps;
+      for (std::size_t j = 0; j < count; ++j) y[j] = centre_tap_ * p0[j];
+    }
+    for (std::size_t i = 0; i < taps_.size(); ++i) {
+      const std::size_t k = offsets_[i], q = k / factor_, r = k % factor_;
+      const float* ahead = phases_[r].data() + kHalfTaps + q;
+      const float* behind = phases_[factor_ - r].data() + kHalfTaps - q - 1;
+      const float h = taps_[i];
+      for (std::size_t j = 0; j < count; ++j) y[j] += h * (ahead[j] + behind[j]);
+    }
+    start_ += count * factor_;
+    produced_ += count;
+    sink(std::span<const float>(out_.data(), out_.size()));
     if (start_ > 65536) {
       buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(start_));
       start_ = 0;
@@ -95,13 +119,19 @@ private:
 
   static constexpr std::size_t kHalfTaps = 8;
   std::size_t factor_;
+  std::size_t half_ = 0;
+  float centre_tap_ = 1.0f;
+  std::vector<std::size_t> offsets_;
   std::vector<float> taps_;
   std::vector<float> buffer_;
   std::vector<float> out_;
-  std::size_t start_ = 0;     // buffer index of the first tap of the next output
+  std::vector<std::vector<float>> phases_;
+  std::size_t start_ = 0;     // buffer index of the first input sample of the next output's window
   std::size_t inputs_ = 0;
   std::size_t produced_ = 0;
 };
+
+constexpr double kMaxAnalysisRateHz = 32000.0;
 
 struct Band {
   int first_bin = 0;
@@ -181,8 +211,11 @@ struct OnsetProcessor::Impl {
       float sum = 0.0f;
       const float* m = mags.data() + band.first_bin;
       for (std::size_t k = 0; k < band.weights.size(); ++k) sum += band.weights[k] * m[k];
-      current[b] = std::log10(1.0f + static_cast<float>(options.log_gain) * sum);
+      current[b] = sum;
     }
+    // log10(1 + gain * m), with Eigen's vectorized logarithm.
+    Eigen::Map<Eigen::ArrayXf> bands_log(current.data(), static_cast<Eigen::Index>(nb));
+    bands_log = (1.0f + static_cast<float>(options.log_gain) * bands_log).log() * static_cast<float>(1.0 / std::numbers::ln10);
     const auto lag = static_cast<std::size_t>(options.diff_frames);
     std::vector<float>& reference = history[index % lag];  // holds frame index - lag (zeros at start)
     double total = 0.0, low = 0.0;
@@ -212,7 +245,7 @@ OnsetProcessor::OnsetProcessor(double sample_rate_hz, const OnsetOptions& option
   validate_options(options, sample_rate_hz);
   Impl& m = *impl_;
   m.options = options;
-  m.decimation = sample_rate_hz > 32000.0 ? static_cast<int>(std::ceil(sample_rate_hz / 32000.0)) : 1;
+  m.decimation = sample_rate_hz > kMaxAnalysisRateHz ? static_cast<int>(std::ceil(sample_rate_hz / kMaxAnalysisRateHz)) : 1;
   m.rate_hz = sample_rate_hz / m.decimation;
   m.fft_size = round_pow2(options.window_s * m.rate_hz);
   m.hop = std::max(1, static_cast<int>(std::lround(m.rate_hz / options.frames_per_s)));

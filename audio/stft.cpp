@@ -36,8 +36,12 @@ struct StftProcessor::Impl {
       const float* src = pending.data() + read_pos;
       for (std::size_t i = 0; i < n; ++i) frame[i] = src[i] * window[i];
       kiss_fftr(cfg, frame.data(), spectrum.data());
-      for (std::size_t k = 0; k < magnitudes.size(); ++k)
-        magnitudes[k] = scale * std::sqrt(spectrum[k].r * spectrum[k].r + spectrum[k].i * spectrum[k].i);
+      const std::size_t bins = magnitudes.size();
+      const kiss_fft_cpx* z = spectrum.data();
+      float* out = magnitudes.data();
+      for (std::size_t k = 0; k < bins; ++k) out[k] = z[k].r * z[k].r + z[k].i * z[k].i;
+      Eigen::Map<Eigen::ArrayXf> mags(out, static_cast<Eigen::Index>(bins));
+      mags = scale * mags.sqrt();  // Eigen's vectorized square root
       on_frame(frames, magnitudes);
       ++frames;
       read_pos += hop;

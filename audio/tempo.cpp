@@ -266,26 +266,33 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
   const std::size_t m = band.size();
   std::vector<double> score(m), next(m);
   std::vector<std::vector<std::size_t>> back(windows, std::vector<std::size_t>(m, 0));
-  auto local_score = [&](std::size_t w, std::size_t k) {
+  std::vector<double> change_cost(m * m);
+  for (std::size_t k = 0; k < m; ++k)
+    for (std::size_t q = 0; q < m; ++q)
+      change_cost[k * m + q] = options.change_penalty * std::abs(std::log2(grid.bpm[band[k]] / grid.bpm[band[q]]));
+  std::vector<double> band_prior(m);
+  for (std::size_t k = 0; k < m; ++k) band_prior[k] = log_normal_prior(grid.bpm[band[k]], tempo, 0.5);
+  std::vector<double> local(m);
+  auto local_scores = [&](std::size_t w) {
     const auto& sal = salience[w];
     const double mx = *std::max_element(sal.begin(), sal.end());
-    const std::size_t j = band[k];
-    const double prior = log_normal_prior(grid.bpm[j], tempo, 0.5);
-    return (mx > 1e-9 ? sal[j] / mx : 0.0) * prior;
+    for (std::size_t k = 0; k < m; ++k) local[k] = (mx > 1e-9 ? sal[band[k]] / mx : 0.0) * band_prior[k];
   };
-  for (std::size_t k = 0; k < m; ++k) score[k] = local_score(0, k);
+  local_scores(0);
+  score = local;
   for (std::size_t w = 1; w < windows; ++w) {
+    local_scores(w);
     for (std::size_t k = 0; k < m; ++k) {
       double best_prev = -std::numeric_limits<double>::infinity();
       std::size_t arg = k;
+      const double* cost = change_cost.data() + k * m;
       for (std::size_t q = 0; q < m; ++q) {
-        const double cost = options.change_penalty * std::abs(std::log2(grid.bpm[band[k]] / grid.bpm[band[q]]));
-        if (score[q] - cost > best_prev) {
-          best_prev = score[q] - cost;
+        if (score[q] - cost[q] > best_prev) {
+          best_prev = score[q] - cost[q];
           arg = q;
         }
       }
-      next[k] = best_prev + local_score(w, k);
+      next[k] = best_prev + local[k];
       back[w][k] = arg;
     }
     std::swap(score, next);
