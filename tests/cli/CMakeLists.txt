@@ -4,6 +4,9 @@ add_executable(tests_cli
   cli_fixture.h
   test_inspect.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_inspect.cpp
+  test_beats.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_beats.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_annotate.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tests_cli PRIVATE cadence::motion cadence_catch_main CLI11::CLI11
@@ -35,3 +38,13 @@ cadence_cli_test(inspect_missing_file 1 "error: [^\n]*no_such\\.bvh: cannot open
   inspect ${fixtures}/no_such.bvh)
 cadence_cli_test(inspect_missing_argument 2 "file is required" inspect)
 cadence_cli_test(inspect_unknown_option 2 "--frobnicate" inspect --frobnicate ${fixtures}/two_joint.bvh)
+cadence_cli_test(beats_text 0 "method: +stpca \\(PC[1-3]\\).*tempo: +[0-9.]+ BPM, confidence [01]\\.[0-9]+"
+  beats ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
+cadence_cli_test(beats_json_stdout 0 "\"beat_frames\": \\[.*\"tempo_bpm\": [0-9.]+"
+  beats --json - --method velocity ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
+cadence_cli_test(beats_bad_method 2 "error: beats: --method pca"
+  beats --method pca ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
+cadence_cli_test(beats_missing_file 1 "error: [^\n]*no_such\\.bvh: cannot open" beats ${fixtures}/no_such.bvh)
+cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
+  annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${CMAKE_CURRENT_BINARY_DIR}/examples_index.json --jobs 2)
+cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
