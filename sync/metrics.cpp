@@ -127,22 +127,47 @@ JunctionAcceleration measure_junction_acceleration(const motion::PointMatrix& po
   return out;
 }
 
+namespace {
+
+// Lowest value of `values` within ±half frames of every frame (monotone deque, O(n)).
+std::vector<double> sliding_minimum(const std::vector<double>& values, std::size_t half) {
+  const std::size_t n = values.size();
+  std::vector<double> out(n);
+  std::vector<std::size_t> deque(n);  // indices with increasing values; [head, tail)
+  std::size_t head = 0, tail = 0, next = 0;
+  for (std::size_t f = 0; f < n; ++f) {
+    const std::size_t last = std::min(n - 1, f + half);
+    for (; next <= last; ++next) {
+      while (tail > head && values[deque[tail - 1]] >= values[next]) --tail;
+      deque[tail++] = next;
+    }
+    while (deque[head] + half < f) ++head;
+    out[f] = values[deque[head]];
+  }
+  return out;
+}
+
+void check_positive(double value, const char* name) {
+  if (!(value > 0.0)) throw ParameterError(std::string("foot skate: ") + name + "=" + std::to_string(value) + " must be > 0");
+}
+
+}  // namespace
+
 FootSkate measure_foot_skate(const motion::PointMatrix& points, double frame_time_s,
                              const std::vector<int>& foot_points, motion::Axis up, double body_height,
                              const FootSkateOptions& options) {
-  if (!(frame_time_s > 0.0))
-    throw ParameterError("foot skate: frame_time_s=" + std::to_string(frame_time_s) + " must be > 0");
-  if (!(body_height > 0.0))
-    throw ParameterError("foot skate: body_height=" + std::to_string(body_height) + " must be > 0");
-  if (!(options.contact_height_fraction > 0.0))
-    throw ParameterError("foot skate: contact_height_fraction=" +
-                         std::to_string(options.contact_height_fraction) + " must be > 0");
+  check_positive(frame_time_s, "frame_time_s");
+  check_positive(body_height, "body_height");
+  check_positive(options.contact_height_fraction, "contact_height_fraction");
+  check_positive(options.floor_window_s, "floor_window_s");
+  check_positive(options.max_floor_drift_fraction, "max_floor_drift_fraction");
+  check_positive(options.slide_speed_fraction, "slide_speed_fraction");
   if (!(options.floor_percentile >= 0.0 && options.floor_percentile <= 100.0))
     throw ParameterError("foot skate: floor_percentile=" + std::to_string(options.floor_percentile) +
                          " must be in [0, 100]");
-  if (!(options.slide_speed_fraction > 0.0))
-    throw ParameterError("foot skate: slide_speed_fraction=" + std::to_string(options.slide_speed_fraction) +
-                         " must be > 0");
+  if (!(options.speed_baseline_s >= 0.0))
+    throw ParameterError("foot skate: speed_baseline_s=" + std::to_string(options.speed_baseline_s) +
+                         " must be >= 0");
   const Eigen::Index point_count = points.cols() / 3;
   for (int p : foot_points)
     if (p < 0 || p >= point_count)
@@ -156,26 +181,34 @@ FootSkate measure_foot_skate(const motion::PointMatrix& points, double frame_tim
   const int h1 = (up_axis + 1) % 3, h2 = (up_axis + 2) % 3;  // the ground-plane axes
   const double contact_height = options.contact_height_fraction * body_height;
   const double slide_speed = options.slide_speed_fraction * body_height;
-  const Eigen::Index frames = points.rows();
+  const auto frames = static_cast<std::size_t>(points.rows());
+  // [s] / [s/frame] = [frames]
+  const auto half_window = static_cast<std::size_t>(std::lround(seconds_to_frames(options.floor_window_s, frame_time_s)));
+  const auto k = static_cast<std::size_t>(
+      std::max(1L, std::lround(seconds_to_frames(0.5 * options.speed_baseline_s, frame_time_s))));
   std::vector<double> speeds;
   for (int p : foot_points) {
-    if (frames < 2) break;
-    std::vector<double> heights(static_cast<std::size_t>(frames));
-    for (Eigen::Index f = 0; f < frames; ++f) heights[static_cast<std::size_t>(f)] = points(f, 3 * p + up_axis);
-    const double floor = percentile(heights, options.floor_percentile);
-    for (Eigen::Index f = 1; f < frames; ++f) {
-      ++out.frame_pairs;
-      const bool contact = heights[static_cast<std::size_t>(f - 1)] - floor < contact_height &&
-                           heights[static_cast<std::size_t>(f)] - floor < contact_height;
-      if (!contact) continue;
-      ++out.contact_pairs;
-      const double d1 = points(f, 3 * p + h1) - points(f - 1, 3 * p + h1);
-      const double d2 = points(f, 3 * p + h2) - points(f - 1, 3 * p + h2);
-      speeds.push_back(std::hypot(d1, d2) / frame_time_s);  // [units/frame] / [s/frame] = [units/s]
+    if (frames < 2 * k + 1) break;
+    std::vector<double> heights(frames);
+    for (std::size_t f = 0; f < frames; ++f) heights[f] = points(static_cast<Eigen::Index>(f), 3 * p + up_axis);
+    const double cap = percentile(heights, options.floor_percentile) + options.max_floor_drift_fraction * body_height;
+    const std::vector<double> local = sliding_minimum(heights, half_window);
+    std::vector<char> contact(frames);
+    for (std::size_t f = 0; f < frames; ++f) contact[f] = heights[f] - std::min(local[f], cap) < contact_height;
+    for (std::size_t f = k; f + k < frames; ++f) {
+      ++out.frames;
+      bool down = true;
+      for (std::size_t g = f - k; g <= f + k && down; ++g) down = contact[g] != 0;
+      if (!down) continue;
+      ++out.contact_frames;
+      const auto a = static_cast<Eigen::Index>(f - k), b = static_cast<Eigen::Index>(f + k);
+      const double d1 = points(b, 3 * p + h1) - points(a, 3 * p + h1);
+      const double d2 = points(b, 3 * p + h2) - points(a, 3 * p + h2);
+      // [units] / ([frames] * [s/frame]) = [units/s]
+      speeds.push_back(std::hypot(d1, d2) / (static_cast<double>(2 * k) * frame_time_s));
     }
   }
-  if (out.frame_pairs > 0)
-    out.contact_share = static_cast<double>(out.contact_pairs) / static_cast<double>(out.frame_pairs);
+  if (out.frames > 0) out.contact_share = static_cast<double>(out.contact_frames) / static_cast<double>(out.frames);
   if (!speeds.empty()) {
     out.mean_speed = std::accumulate(speeds.begin(), speeds.end(), 0.0) / static_cast<double>(speeds.size());
     out.p95_speed = percentile(speeds, 95.0);
@@ -204,10 +237,12 @@ std::vector<int> find_foot_points(const motion::Skeleton& skeleton, motion::Axis
   });
   std::vector<int> out;
   for (std::size_t k = 0; k < sites.size() && k < 2; ++k) {
-    const int site = sites[k];
-    if (rest[static_cast<std::size_t>(joints + site)][axis] > limit) break;
-    out.push_back(joints + site);
-    out.push_back(skeleton.end_sites[static_cast<std::size_t>(site)].parent);
+    const motion::EndSite& site = skeleton.end_sites[static_cast<std::size_t>(sites[k])];
+    if (rest[static_cast<std::size_t>(joints + sites[k])][axis] > limit) break;
+    if (site.offset.norm() > 1e-3 * (hi - lo)) out.push_back(joints + sites[k]);
+    out.push_back(site.parent);
+    const int ankle = skeleton.parents[static_cast<std::size_t>(site.parent)];
+    if (ankle >= 0) out.push_back(ankle);
   }
   return out;
 }

@@ -9,11 +9,15 @@
 // Foot skate (after the contact-gated foot-sliding measures of the character-animation literature,
 // e.g. Ling et al. 2020, "Character controllers using motion VAEs", and the foot-skating metric of
 // Zhang et al. 2018, "Mode-adaptive neural networks for quadruped motion control"): a foot point is
-// in contact in a frame when its height above its own floor (the floor_percentile-th percentile of its
-// heights over the clip, so an ankle's resting height does not count as air) is below
-// contact_height_fraction * body height. Skate is the horizontal (ground-plane) speed of the point
-// between two consecutive contact frames. Height-only contact is deliberate: gating on speed too would
-// hide the very sliding being measured.
+// in contact in a frame when its height above its floor is below contact_height_fraction * body height.
+// The floor is per point (so an ankle's resting height does not count as air) and local: the lowest
+// height of the point within ±floor_window_s (mocap floors drift by several cm over a take), but never
+// more than max_floor_drift_fraction * body height above the point's global floor (its
+// floor_percentile-th percentile), so a leg held up for longer than the window stays in the air.
+// Skate is the horizontal (ground-plane) speed of the point by central difference over
+// ±speed_baseline_s / 2 (longer than a frame, so marker jitter at 120 fps is not counted as sliding), at
+// frames where the point is in contact over that whole baseline. Height-only contact is deliberate:
+// gating on speed too would hide the very sliding being measured.
 #pragma once
 
 #include <cstddef>
@@ -92,20 +96,25 @@ JunctionAcceleration measure_junction_acceleration(const motion::PointMatrix& po
                                                    double window_s = 0.15);
 
 struct FootSkateOptions {
-  double contact_height_fraction = 0.03;  // contact when height above the point's floor < this * body height
-  double floor_percentile = 2.0;          // percentile of a point's heights taken as its floor, [0, 100]
-  double slide_speed_fraction = 0.1;      // "sliding" when horizontal speed > this * body height per s
+  double contact_height_fraction = 0.03;   // contact when height above the floor < this * body height, > 0
+  double floor_window_s = 1.5;             // the local floor is the lowest height within ± this, s, > 0
+  double max_floor_drift_fraction = 0.15;  // ... capped at the global floor + this * body height, > 0
+  double floor_percentile = 2.0;           // percentile of a point's heights taken as its global floor
+  double speed_baseline_s = 0.05;          // central-difference baseline of the sliding speed, s, >= 0
+                                           // (at least one frame each side)
+  double slide_speed_fraction = 0.1;       // "sliding" when horizontal speed > this * body height per s
 };
 
 struct FootSkate {
   std::vector<int> foot_points;        // point indices measured
   double body_height = 0.0;            // units, as given
-  std::size_t contact_pairs = 0;       // consecutive frame pairs in contact, summed over foot points
-  std::size_t frame_pairs = 0;         // all consecutive frame pairs, summed over foot points
-  double contact_share = 0.0;          // contact_pairs / frame_pairs
+  std::size_t contact_frames = 0;      // frames measured in contact (over the whole speed baseline),
+                                       // summed over foot points
+  std::size_t frames = 0;              // frames with a full baseline, summed over foot points
+  double contact_share = 0.0;          // contact_frames / frames
   double mean_speed = kNaN;            // mean horizontal speed during contact, units/s
   double p95_speed = kNaN;             // its 95th percentile, units/s
-  double sliding_share = kNaN;         // share of contact pairs faster than slide_speed_fraction * height/s
+  double sliding_share = kNaN;         // share of contact frames faster than slide_speed_fraction * height/s
   double mean_speed_heights = kNaN;    // mean_speed / body_height, body heights per s
 };
 
@@ -115,9 +124,10 @@ FootSkate measure_foot_skate(const motion::PointMatrix& points, double frame_tim
                              const std::vector<int>& foot_points, motion::Axis up, double body_height,
                              const FootSkateOptions& options = {});
 
-// The foot points of a skeleton, in forward_kinematics order (joints, then End Sites): the two End Sites
-// lowest in the rest pose (the toe tips of a standing rig) and their parent joints (ball or ankle).
-// Only End Sites in the lowest quarter of the rest pose's height count; fewer may be returned.
+// The foot points of a skeleton, in forward_kinematics order (joints, then End Sites): for each of the
+// two End Sites lowest in the rest pose (the toe tips of a standing rig), the End Site itself unless it
+// coincides with its joint (offset below 1e-3 of the rest height), its parent joint (toe or ball) and
+// that joint's parent (ankle). Only End Sites in the lowest quarter of the rest pose's height count.
 std::vector<int> find_foot_points(const motion::Skeleton& skeleton, motion::Axis up);
 
 }  // namespace cadence::sync

@@ -1,6 +1,7 @@
 #include "sync/report.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -9,9 +10,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/beat_metrics.h"
 #include "core/error.h"
 #include "core/units.h"
+#include "sync/time_warp.h"
 
 namespace cadence::sync {
 
@@ -197,7 +200,10 @@ json metrics_object(const ReportMetrics& m) {
   out["foot_skate"] = {{"foot_points", f.foot_points},
                        {"body_height_units", f.body_height},
                        {"contact_height_fraction", m.options.foot_skate.contact_height_fraction},
+                       {"floor_window_s", m.options.foot_skate.floor_window_s},
+                       {"max_floor_drift_fraction", m.options.foot_skate.max_floor_drift_fraction},
                        {"floor_percentile", m.options.foot_skate.floor_percentile},
+                       {"speed_baseline_s", m.options.foot_skate.speed_baseline_s},
                        {"slide_speed_fraction", m.options.foot_skate.slide_speed_fraction},
                        {"contact_share", f.contact_share},
                        {"mean_speed_units_per_s", number_or_null(f.mean_speed)},
@@ -278,11 +284,12 @@ std::vector<Row> metric_rows(const ReportMetrics& m) {
                   std::isfinite(f.mean_speed) ? fixed(f.mean_speed, 2) + " u/s (" +
                                                     fixed(100.0 * f.mean_speed_heights, 1) + " % height/s)"
                                               : "no contact",
-                  "mean horizontal speed of the " + std::to_string(f.foot_points.size()) +
-                      " foot points (toe tips and their parent joints) between consecutive contact frames; "
-                      "contact: less than " + fixed(100.0 * fo.contact_height_fraction, 1) +
-                      " % of the body height (" + fixed(f.body_height, 1) + " u) above the point's own floor (" +
-                      fixed(fo.floor_percentile, 0) + "th percentile of its height)"});
+                  "mean horizontal speed (over " + fixed(1000.0 * fo.speed_baseline_s, 0) + " ms) of the " +
+                      std::to_string(f.foot_points.size()) +
+                      " foot points (toe tips, toes, ankles) while in contact: less than " +
+                      fixed(100.0 * fo.contact_height_fraction, 1) + " % of the body height (" +
+                      fixed(f.body_height, 1) + " u) above the point's floor, its lowest height within ±" +
+                      fixed(fo.floor_window_s, 1) + " s"});
   rows.push_back({"", "Sliding contacts", percent(f.sliding_share),
                   "share of contact frames sliding faster than " + fixed(100.0 * fo.slide_speed_fraction, 0) +
                       " % of the body height per second; 95th percentile speed " + fixed(f.p95_speed, 2) + " u/s"});
@@ -334,7 +341,7 @@ ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptio
   ReportMetrics m;
   m.options = options;
   m.has_music = input.has_music;
-  m.has_plan = !input.segments.empty();
+  m.has_plan = !input.plan.segments.empty();
   m.frame_time_s = input.frame_time_s;
   m.duration_s = clip_duration_s(static_cast<long>(input.points.rows()), input.frame_time_s);
   m.music_tempo_bpm = input.music_tempo_bpm;
@@ -345,13 +352,13 @@ ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptio
   if (m.has_velocity_beats)
     m.velocity_alignment = measure_beat_alignment(input.music_beats_s, input.velocity_beats_s, options.alignment);
   std::vector<double> ratios;
-  for (const SpeedSpan& s : input.speed) ratios.push_back(s.ratio);
-  m.speed = measure_speed_range(ratios, input.speed_band_min, input.speed_band_max);
-  m.speed_band_min = input.speed_band_min;
-  m.speed_band_max = input.speed_band_max;
-  m.segment_count = input.segments.size();
+  for (const SpeedSpan& s : input.plan.speed) ratios.push_back(s.ratio);
+  m.speed = measure_speed_range(ratios, input.plan.band_min, input.plan.band_max);
+  m.speed_band_min = input.plan.band_min;
+  m.speed_band_max = input.plan.band_max;
+  m.segment_count = input.plan.segments.size();
   std::vector<double> junctions;
-  for (std::size_t i = 1; i < input.segments.size(); ++i) junctions.push_back(input.segments[i].start_s);
+  for (std::size_t i = 1; i < input.plan.segments.size(); ++i) junctions.push_back(input.plan.segments[i].start_s);
   m.junctions = measure_junction_acceleration(input.points, input.frame_time_s, junctions, options.junction_window_s);
   m.foot_skate = measure_foot_skate(input.points, input.frame_time_s, input.foot_points, input.up,
                                     input.body_height, options.foot_skate);
@@ -435,7 +442,7 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
                     {"method", input.motion_beat_method},
                     {"velocity_beats_s", rounded_times(input.velocity_beats_s)}};
   json segments = json::array();
-  for (const ReportSegment& s : input.segments)
+  for (const ReportSegment& s : input.plan.segments)
     segments.push_back({{"clip", s.clip},
                         {"frames", {s.source_first_frame, s.source_last_frame}},
                         {"start_s", round_time(s.start_s)},
@@ -443,10 +450,10 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
                         {"beats", {s.first_music_beat, s.last_music_beat}},
                         {"cost", number_or_null(s.transition_cost)}});
   data["segments"] = std::move(segments);
-  if (!input.speed.empty()) {
+  if (!input.plan.speed.empty()) {
     json spans = json::array();
-    for (const SpeedSpan& s : input.speed) spans.push_back({round_time(s.start_s), round_time(s.end_s), s.ratio});
-    data["speed"] = {{"spans", std::move(spans)}, {"band", {input.speed_band_min, input.speed_band_max}}};
+    for (const SpeedSpan& s : input.plan.speed) spans.push_back({round_time(s.start_s), round_time(s.end_s), s.ratio});
+    data["speed"] = {{"spans", std::move(spans)}, {"band", {input.plan.band_min, input.plan.band_max}}};
   } else {
     data["speed"] = nullptr;
   }
@@ -491,10 +498,13 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   in.points = motion::forward_kinematics(motion, motion::FkOptions{.include_end_sites = true, .relative_to_root = false});
   in.point_parents = sk.parents;
   for (const motion::EndSite& e : sk.end_sites) in.point_parents.push_back(e.parent);
-  in.up = motion::guess_up_axis(sk);
-  in.body_height = motion::rest_height(sk, in.up);
+  // Height and feet come from the rest pose; the ground from the animation (refits often stand Y-up at
+  // rest but are turned Z-up by the root channels).
+  const motion::Axis rest_up = motion::guess_up_axis(sk);
+  in.up = motion::guess_world_up_axis(motion);
+  in.body_height = motion::rest_height(sk, rest_up);
   if (!(in.body_height > 0.0)) in.body_height = 1.0;  // a degenerate rest pose: any positive scale will do
-  in.foot_points = find_foot_points(sk, in.up);
+  in.foot_points = find_foot_points(sk, rest_up);
   in.motion_curve.start_s = 0.0;
   in.motion_curve.step_s = motion.frame_time_s;
   in.motion_curve.values.assign(beats.curve.data(), beats.curve.data() + beats.curve.size());
@@ -521,6 +531,87 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
     }
   }
   return in;
+}
+
+ReportPlan report_plan_from_dance(const DanceResult& dance, double speed_step_s) {
+  if (!(speed_step_s > 0.0))
+    throw ParameterError("report: speed_step_s=" + std::to_string(speed_step_s) + " must be > 0");
+  ReportPlan out;
+  out.band_min = dance.plan.min_speed_ratio;
+  out.band_max = dance.plan.max_speed_ratio;
+  const std::size_t n = std::min(dance.plan.segments.size(), dance.segments.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const PlanSegment& planned = dance.plan.segments[i];
+    const RenderedSegment& rendered = dance.segments[i];
+    const BeatClip& clip = dance.database.clips[static_cast<std::size_t>(planned.clip)];
+    const double clip_end_s = clip.motion.duration_s();
+    auto source_frame = [&](double output_s) {
+      const double source_s = std::clamp(map_time(rendered.map, output_s), 0.0, clip_end_s);
+      return static_cast<int>(std::lround(seconds_to_frames(source_s, clip.motion.frame_time_s)));
+    };
+    ReportSegment seg;
+    seg.clip = clip.name;
+    seg.start_s = rendered.start_s;
+    seg.end_s = rendered.end_s;
+    seg.source_first_frame = source_frame(rendered.start_s);
+    seg.source_last_frame = source_frame(rendered.end_s);
+    if (!planned.music_beats.empty()) {
+      seg.first_music_beat = planned.music_beats.front();
+      seg.last_music_beat = planned.music_beats.back();
+    }
+    for (const PlanTransition& t : dance.plan.transitions)
+      if (t.from_segment + 1 == static_cast<int>(i)) seg.transition_cost = t.cost;
+    out.segments.push_back(seg);
+    // The time map's own speed, sampled: what was actually played, between and at the knots.
+    for (double t = rendered.start_s; t < rendered.end_s; t += speed_step_s) {
+      const double end = std::min(t + speed_step_s, rendered.end_s);
+      out.speed.push_back({t, end, map_speed(rendered.map, 0.5 * (t + end))});
+    }
+  }
+  return out;
+}
+
+ReportInput prepare_report_input(const motion::Motion& motion, const audio::MusicAnalysis* music,
+                                 const motion::MotionBeatOptions& beat_options) {
+  motion::MotionBeatOptions stpca = beat_options;
+  stpca.method = motion::BeatMethod::stpca;
+  motion::MotionBeatOptions velocity = beat_options;
+  velocity.method = motion::BeatMethod::velocity;
+  const motion::MotionBeats beats = motion::detect_motion_beats(motion, stpca);
+  const motion::MotionBeats velocity_beats = motion::detect_motion_beats(motion, velocity);
+  ReportInput in = make_report_input(motion, beats, &velocity_beats, music);
+  char window[32];
+  std::snprintf(window, sizeof window, "%.2f", stpca.window_s);
+  in.motion_beat_method = "ST-PCA PC" + std::to_string(beats.component) + ", window " + window + " s";
+  return in;
+}
+
+std::string relative_url(const std::filesystem::path& target, const std::filesystem::path& from_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path base = fs::weakly_canonical(from_dir.empty() ? fs::path(".") : from_dir, ec);
+  const fs::path full = fs::weakly_canonical(target, ec);
+  fs::path rel = full.lexically_relative(base);
+  if (rel.empty()) rel = full;
+  std::string out;
+  static const char* kHex = "0123456789ABCDEF";
+  for (unsigned char c : rel.generic_string()) {
+    // RFC 3986 unreserved characters and the path separator pass; everything else is %XX (UTF-8 bytes).
+    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~' || c == '/') {
+      out += static_cast<char>(c);
+    } else {
+      out += '%';
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  return out;
+}
+
+void write_report_html(const std::filesystem::path& path, const ReportInput& input, const ReportMetrics& metrics,
+                       const ReportOptions& options) {
+  const std::string html = render_report_html(input, metrics, options);
+  write_file_atomically(path, [&](std::ostream& out) { out.write(html.data(), static_cast<std::streamsize>(html.size())); });
 }
 
 }  // namespace cadence::sync

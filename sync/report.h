@@ -14,6 +14,7 @@
 // metrics, then render the page and/or the JSON.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include "motion/motion.h"
 #include "motion/motion_beats.h"
 #include "motion/skeleton.h"
+#include "sync/dance.h"
 #include "sync/metrics.h"
 
 namespace cadence::sync {
@@ -53,6 +55,14 @@ struct SpeedSpan {
   double ratio = 1.0;
 };
 
+// What the report shows of a dance plan.
+struct ReportPlan {
+  std::vector<ReportSegment> segments;    // in time order
+  std::vector<SpeedSpan> speed;           // in time order
+  double band_min = 0.8;                  // allowed speed-ratio band
+  double band_max = 1.25;
+};
+
 struct ReportInput {
   std::string title = "Cadence alignment report";
   std::string motion_label;   // what the page calls the inputs (file names)
@@ -82,11 +92,7 @@ struct ReportInput {
   std::string motion_beat_method;         // e.g. "ST-PCA PC1, window 0.5 s"
   std::vector<double> velocity_beats_s;   // kinetic-velocity minima (AIST++ motion beats); may be empty
 
-  // Plan. Empty when there is no plan.
-  std::vector<ReportSegment> segments;    // in time order
-  std::vector<SpeedSpan> speed;           // in time order
-  double speed_band_min = 0.8;            // allowed speed-ratio band
-  double speed_band_max = 1.25;
+  ReportPlan plan;                        // empty when there is no plan
 };
 
 struct ReportOptions {
@@ -138,5 +144,24 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
 // Points come from forward_kinematics with End Sites; labels and plan fields are left to the caller.
 ReportInput make_report_input(const motion::Motion& motion, const motion::MotionBeats& beats,
                               const motion::MotionBeats* velocity_beats, const audio::MusicAnalysis* music);
+
+// The same, detecting the motion beats itself: ST-PCA with `beat_options` (method forced to stpca) and
+// the kinetic-velocity minima baseline. Throws ParameterError for bad beat options.
+ReportInput prepare_report_input(const motion::Motion& motion, const audio::MusicAnalysis* music,
+                                 const motion::MotionBeatOptions& beat_options = {});
+
+// The URL of `target` relative to the directory `from_dir` (forward slashes, each path segment
+// percent-encoded where a URL needs it), for <audio src> in a page written to from_dir.
+std::string relative_url(const std::filesystem::path& target, const std::filesystem::path& from_dir);
+
+// Renders the page and writes it atomically to `path`. Throws IoError when it cannot be written.
+void write_report_html(const std::filesystem::path& path, const ReportInput& input, const ReportMetrics& metrics,
+                       const ReportOptions& options = {});
+
+// The plan of a synthesized dance for the report: one block per segment (clip, the source frames its
+// time map plays over the segment's span, music beats, transition cost into it), the playback speed of
+// the time maps sampled every speed_step_s, and the planner's allowed band. Throws ParameterError for
+// speed_step_s <= 0.
+ReportPlan report_plan_from_dance(const DanceResult& dance, double speed_step_s = 0.05);
 
 }  // namespace cadence::sync

@@ -140,15 +140,33 @@ TEST_CASE("foot skate measures horizontal speed only while the foot is down", "[
     }
     const FootSkate s = measure_foot_skate(p, dt, {0}, motion::Axis::Y, 100.0);
     INFO("slide " << slide);
-    CHECK(s.contact_pairs == 99);
-    CHECK(s.frame_pairs == 199);
-    CHECK(s.contact_share == Approx(99.0 / 199.0));
+    // Speed by central difference over ±2 frames (0.05 s at 60 fps): frames 2..197 are measured, and
+    // 2..97 are down over their whole baseline. The lifted frames stay in the air even where the
+    // ±1.5 s floor window sees only lifted frames: the floor is capped 15 units above the global one.
+    CHECK(s.frames == 196);
+    CHECK(s.contact_frames == 96);
+    CHECK(s.contact_share == Approx(96.0 / 196.0));
     CHECK(s.mean_speed == Approx(slide));
     CHECK(s.p95_speed == Approx(slide));
     CHECK(s.mean_speed_heights == Approx(slide / 100.0));
     // Sliding means faster than 0.1 body heights per second = 10 units/s.
     CHECK(s.sliding_share == Approx(slide > 10.0 ? 1.0 : 0.0));
   }
+}
+
+TEST_CASE("the local floor follows a drifting floor", "[sync][metrics]") {
+  // A foot planted (not moving) on a floor that rises 10 units over 20 s (0.1 body heights): with one
+  // global floor most frames would count as air; the ±1.5 s local floor keeps them in contact.
+  const double dt = 0.01;
+  const int frames = 2001;
+  motion::PointMatrix p = motion::PointMatrix::Zero(frames, 3);
+  for (int f = 0; f < frames; ++f) p(f, 1) = 10.0 * f / (frames - 1.0);
+  const FootSkate s = measure_foot_skate(p, dt, {0}, motion::Axis::Y, 100.0);
+  CHECK(s.contact_share == Approx(1.0));
+  CHECK(s.mean_speed == Approx(0.0).margin(1e-12));
+  FootSkateOptions global;
+  global.floor_window_s = 100.0;  // the window covers the clip: one floor
+  CHECK(measure_foot_skate(p, dt, {0}, motion::Axis::Y, 100.0, global).contact_share < 0.4);
 }
 
 TEST_CASE("foot skate follows the up axis", "[sync][metrics]") {
@@ -174,7 +192,7 @@ TEST_CASE("foot skate validates its inputs", "[sync][metrics]") {
   bad.floor_percentile = 101.0;
   REQUIRE_THROWS_WITH(measure_foot_skate(p, 0.01, {0}, motion::Axis::Y, 1.0, bad), Contains("floor_percentile"));
   const FootSkate none = measure_foot_skate(p, 0.01, {}, motion::Axis::Y, 1.0);
-  CHECK(none.contact_pairs == 0);
+  CHECK(none.contact_frames == 0);
   CHECK(std::isnan(none.mean_speed));
 }
 
@@ -202,14 +220,11 @@ TEST_CASE("foot points are the two lowest End Sites and their parents", "[sync][
   motion::index_channels(s);
   const int joints = s.joint_count();
   const std::vector<int> feet = find_foot_points(s, motion::Axis::Y);
-  REQUIRE(feet.size() == 4);
-  CHECK(feet[0] == joints + 2);
-  CHECK(feet[1] == lfoot);
-  CHECK(feet[2] == joints + 3);
-  CHECK(feet[3] == rfoot);
+  // Each toe End Site, its joint and the ankle above it.
+  CHECK(feet == std::vector<int>{joints + 2, lfoot, lleg, joints + 3, rfoot, rleg});
   // Taking X as up, the lowest End Site is the right toe (x = -1); the hand (x = 4) is never a foot.
   const std::vector<int> sideways = find_foot_points(s, motion::Axis::X);
-  REQUIRE(sideways.size() >= 2);
+  REQUIRE(sideways.size() >= 3);
   CHECK(sideways[0] == joints + 3);
   CHECK(sideways[1] == rfoot);
   CHECK(std::find(sideways.begin(), sideways.end(), joints + 1) == sideways.end());

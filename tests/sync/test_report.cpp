@@ -63,8 +63,8 @@ ReportInput synthetic_input(double seconds = 8.0, double fps = 120.0) {
     in.onset_envelope.values.push_back(std::fmod(t - 0.25 + 10.0, 0.5) < 0.02 ? 3.0 : 0.1);
   }
   in.plan_label = "plan.json";
-  in.segments = {{"walk.bvh", 10, 490, 0.0, 4.0, 0, 7, kNaN}, {"dance </script> <!--.bvh", 0, 480, 4.0, seconds, 8, 15, 0.12}};
-  in.speed = {{0.0, 4.0, 0.95}, {4.0, seconds, 1.1}};
+  in.plan.segments = {{"walk.bvh", 10, 490, 0.0, 4.0, 0, 7, kNaN}, {"dance </script> <!--.bvh", 0, 480, 4.0, seconds, 8, 15, 0.12}};
+  in.plan.speed = {{0.0, 4.0, 0.95}, {4.0, seconds, 1.1}};
   return in;
 }
 
@@ -197,8 +197,8 @@ TEST_CASE("a motion-only preview has no music fields", "[sync][report]") {
   in.onset_envelope = {};
   in.audio_src.clear();
   in.music_label.clear();
-  in.segments.clear();
-  in.speed.clear();
+  in.plan.segments.clear();
+  in.plan.speed.clear();
   const ReportMetrics m = compute_report_metrics(in);
   CHECK_FALSE(m.has_music);
   CHECK_FALSE(m.has_plan);
@@ -264,7 +264,7 @@ TEST_CASE("make_report_input takes points, parents, feet and curves from the lib
   CHECK(in.point_parents == std::vector<int>{-1, 0, 1, 0, 2, 3});
   CHECK(in.up == motion::Axis::Y);
   CHECK(in.body_height == Approx(17.0));  // toe at -10, head at +7
-  CHECK(in.foot_points == std::vector<int>{4, 2});  // the toe End Site and the foot joint
+  CHECK(in.foot_points == std::vector<int>{4, 2, 1});  // the toe End Site, the foot and the leg joint
   CHECK(in.points(3, 0) == Approx(3.0));  // root X channel
   CHECK(in.points(0, 3 * 4 + 1) == Approx(0.0));  // toe: 10 - 5 - 4 - 1
   CHECK(in.motion_curve.values.size() == 4);
@@ -275,5 +275,5 @@ TEST_CASE("make_report_input takes points, parents, feet and curves from the lib
   CHECK(in.onset_envelope.values.size() == 4);
   const ReportInput alone = make_report_input(mo, beats, nullptr, nullptr);
   CHECK_FALSE(alone.has_music);
-  CHECK(compute_report_metrics(alone).foot_skate.foot_points.size() == 2);
+  CHECK(compute_report_metrics(alone).foot_skate.foot_points.size() == 3);
 }
