@@ -13,6 +13,12 @@
 namespace cadence::audio {
 namespace {
 
+// Metrical check thresholds (docs/music-analysis.md): a level whose midpoints carry under 10 % of the
+// onset strength of its beats has no subdivision (it is the tatum), and beats alternating by more than
+// 15 % in strength (full band or bass) are grouped in pairs, so the beat is the level above.
+constexpr double kTatumMidRatio = 0.10;
+constexpr double kAccentAlternation = 0.85;
+
 void validate(const BeatOptions& o) {
   auto fail = [](const char* name, double v, const char* rule) {
     std::ostringstream msg;
@@ -65,10 +71,71 @@ double percentile_of(std::vector<double> v, double p) {
 
 }  // namespace
 
+namespace {
+
+// Largest value of v within +-reach frames of time t_s.
+double peak_near(const std::vector<double>& v, double frames_per_s, double t_s, long reach) {
+  const long c = std::lround(t_s * frames_per_s);
+  double mx = 0.0;
+  for (long j = std::max(0L, c - reach); j <= c + reach && j < static_cast<long>(v.size()); ++j) mx = std::max(mx, v[static_cast<std::size_t>(j)]);
+  return mx;
+}
+
+// The metrical check (see beats.h): does the tracked level look like the tatum, with the beat one level up?
+// Returns the phase (0 or 1) of the beats to keep, or -1 to keep the track as it is.
+int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
+  const std::size_t n = beats_s.size();
+  if (n < 16) return -1;
+  const double fps = envelope.frames_per_s;
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  double on = 0.0, mid = 0.0;
+  double full[2] = {0.0, 0.0}, bass[2] = {0.0, 0.0};
+  const std::vector<double>& low = envelope.low_values.empty() ? envelope.values : envelope.low_values;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double o = peak_near(envelope.values, fps, beats_s[i], reach);
+    full[i % 2] += o;
+    bass[i % 2] += peak_near(low, fps, beats_s[i], reach);
+    if (i + 1 < n) {
+      on += o;
+      mid += peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+    }
+  }
+  if (!(on > 0.0)) return -1;
+  const double ratio = [](const double* x) { return std::max(x[0], x[1]) > 0.0 ? std::min(x[0], x[1]) / std::max(x[0], x[1]) : 1.0; }(full);
+  const double bass_ratio = [](const double* x) { return std::max(x[0], x[1]) > 0.0 ? std::min(x[0], x[1]) / std::max(x[0], x[1]) : 1.0; }(bass);
+  if (mid / on >= kTatumMidRatio || std::min(ratio, bass_ratio) >= kAccentAlternation) return -1;
+  return bass[1] > bass[0] ? 1 : 0;
+}
+
+}  // namespace
+
 BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
   validate(options);
   const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
-  return track_beats(envelope, tempo, options);
+  BeatTrack track = track_beats(envelope, tempo, options);
+  const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
+  if (!options.metrical_check || hinted || !(0.5 * tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
+  const int phase = tatum_phase(envelope, track.beat_times_s);
+  if (phase < 0) return track;
+  // One level up: every other beat, on the phase with the stronger bass onsets.
+  BeatTrack up;
+  up.tempo = tempo;
+  up.tempo.tempo_bpm *= 0.5;
+  for (double& b : up.tempo.curve_bpm) b *= 0.5;
+  for (std::size_t i = static_cast<std::size_t>(phase); i < track.beat_times_s.size(); i += 2) {
+    up.beat_times_s.push_back(track.beat_times_s[i]);
+    up.beat_strength.push_back(track.beat_strength[i]);
+  }
+  up.tempo_bpm = tempo_from_beats(up.beat_times_s);
+  if (options.downbeats) {
+    const Downbeats d = estimate_downbeats(envelope, up.beat_times_s);
+    if (d.confidence >= options.min_downbeat_confidence) {
+      up.downbeat_times_s = d.downbeat_times_s;
+      up.beats_per_bar = d.beats_per_bar;
+    }
+    up.downbeat_confidence = d.confidence;
+  }
+  return up;
 }
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {

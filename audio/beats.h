@@ -10,6 +10,13 @@
 // frame whose onset strength exceeds silence_threshold times its median over active frames) and after it
 // ends are removed, so the first beat falls on the first beat-like onset, not seconds later.
 //
+// Metrical check (track_beats without a given tempo and without a hint): the tracked level is the tatum,
+// not the beat, when the midpoints between its beats carry almost no onsets (< 10 % of the beats') and its
+// beats alternate strong/weak (even and odd beats differ by > 15 % in summed onset strength, full band or
+// bass band). Then every other beat is kept, on the phase
+// with the stronger bass-band onsets (bass notes and kick drums mark beats), and the tempo is halved.
+// Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
+//
 // Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the contrast of bass-band onset
 // strength (OnsetEnvelope::low_values, else values) on bar starts versus the other beats; reported only
 // when that contrast is clear (downbeat_confidence >= min_downbeat_confidence).
@@ -28,6 +35,7 @@ struct BeatOptions {
   double onset_smoothing_s = 0.02;        // Gaussian smoothing of O before the DP (std, s), >= 0
   double silence_threshold = 0.1;         // see above; in (0, 1)
   bool downbeats = true;                  // estimate bar starts
+  bool metrical_check = true;             // halve a tatum-level track (see above)
   double min_downbeat_confidence = 0.1;   // relative contrast needed to report downbeats, >= 0
 };
 

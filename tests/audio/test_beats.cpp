@@ -81,12 +81,35 @@ TEST_CASE("accented bars give downbeats and the meter", "[audio][beats]") {
     std::vector<float> x(static_cast<std::size_t>(24.0 * kRate), 0.0f);
     for (std::size_t i = 0; i < truth.size(); ++i) {
       cadence::test::add_click(x, kRate, truth[i], 0.4, 2000.0);
+      cadence::test::add_click(x, kRate, truth[i] + 0.25, 0.15, 5000.0);  // a quiet 8th-note hat
       if (i % static_cast<std::size_t>(meter) == 1) cadence::test::add_click(x, kRate, truth[i], 0.8, 70.0);
     }
     const auto track = track_beats(onset_strength(x, kRate));
     REQUIRE(track.beats_per_bar == meter);
     REQUIRE_FALSE(track.downbeat_times_s.empty());
     CHECK(track.downbeat_times_s.front() == Approx(truth[1]).margin(0.03));
+  }
+}
+
+TEST_CASE("metrical check: an 8th-note pulse over bass beats is tracked at the beat level", "[audio][beats]") {
+  // Beats at 75 BPM carry a bass note; the 8th notes between them (a piano-like accompaniment, or a
+  // reggae skank when louder than the beats) have no bass. Without subdivisions of the 8th notes, the
+  // 150 BPM pulse is the tatum and the beat is one level up, on the bass.
+  for (double offbeat_amp : {0.2, 0.6}) {
+    INFO(offbeat_amp);
+    const auto truth = cadence::test::beat_grid(0.5, 27.0, {75.0});
+    std::vector<float> x(static_cast<std::size_t>(28.0 * kRate), 0.0f);
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      cadence::test::add_click(x, kRate, truth[i], 0.3, 2500.0);
+      cadence::test::add_click(x, kRate, truth[i], 0.6, 70.0);
+      cadence::test::add_click(x, kRate, truth[i] + 0.4, offbeat_amp, 2500.0);
+    }
+    const auto track = track_beats(onset_strength(x, kRate));
+    CHECK(track.tempo_bpm == Approx(75.0).epsilon(0.02));
+    CHECK(cadence::beat_f_measure(truth, track.beat_times_s, 0.070) > 0.97);
+    BeatOptions off;
+    off.metrical_check = false;
+    CHECK(track_beats(onset_strength(x, kRate), off).tempo_bpm == Approx(150.0).epsilon(0.02));
   }
 }
 
