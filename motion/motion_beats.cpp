@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/units.h"
+#include "motion/rotation.h"
 
 namespace cadence::motion {
 namespace {
@@ -226,7 +227,8 @@ ComponentResult analyse_curve(const VectorXd& raw_curve, double frame_time_s, do
   result.extrema = std::move(extrema);
   std::vector<double> times;
   for (const Extremum& e : result.extrema) times.push_back(e.time_s);
-  result.grid = regularize_beats(times, !minima_only, o.min_tempo_bpm, o.max_tempo_bpm);
+  result.grid = regularize_beats(times, !minima_only, o.min_tempo_bpm, o.max_tempo_bpm, 0.0,
+                                 frames_to_seconds(static_cast<double>(raw_curve.size() - 1), frame_time_s));
   return result;
 }
 
@@ -281,7 +283,7 @@ bool parse_beat_method(const std::string& name, BeatMethod& out_method) {
 }
 
 BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double min_tempo_bpm,
-                          double max_tempo_bpm) {
+                          double max_tempo_bpm, double span_begin_s, double span_end_s) {
   BeatGrid grid;
   const int n = static_cast<int>(t.size());
   if (n < 2) return grid;
@@ -388,19 +390,53 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
   const int matched = static_cast<int>(grid.inliers.size());
   if (matched == 0) return grid;
   const double precision = static_cast<double>(matched) / n;
-  const double recall = static_cast<double>(matched) / span;
+  // Recall over the whole span asked for (the clip), so a few regular beats in a long clip score low.
+  int grid_points = span;
+  if (span_end_s > span_begin_s) {
+    const double first = std::ceil((span_begin_s - phase) / period), last = std::floor((span_end_s - phase) / period);
+    grid_points = std::max(span, static_cast<int>(last - first) + 1);
+  }
+  const double recall = static_cast<double>(matched) / grid_points;
   const double f_measure = 2.0 * precision * recall / (precision + recall);
   const double timing = 1.0 - (abs_residual / matched) / (kGridTolerance * period);
   grid.confidence = std::clamp(f_measure * timing, 0.0, 1.0);
   return grid;
 }
 
-MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options) {
-  check_motion_beat_options(options);
+PointMatrix motion_beat_points(const Motion& motion, bool remove_heading) {
   FkOptions fk;
   fk.include_end_sites = true;
   fk.relative_to_root = true;
-  return detect_motion_beats_from_points(forward_kinematics(motion, fk), motion.frame_time_s, options);
+  PointMatrix points = forward_kinematics(motion, fk);
+  if (!remove_heading || motion.frame_count() == 0) return points;
+  // Heading: the root's rotation applied to a horizontal rest axis, projected on the floor plane.
+  const int up = static_cast<int>(guess_world_up_axis(motion));
+  const int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
+  const EulerOrder order = joint_euler_order(motion.skeleton, 0);
+  const std::array<int, 3> columns = rotation_columns(motion.skeleton, 0);
+  const int count = static_cast<int>(points.cols() / 3);
+  for (int f = 0; f < motion.frame_count(); ++f) {
+    Eigen::Vector3d angles = Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a)
+      if (columns[static_cast<std::size_t>(a)] >= 0) angles[a] = motion.channels(f, columns[static_cast<std::size_t>(a)]);
+    const Eigen::Matrix3d r = euler_to_matrix(order, angles);
+    // A rest axis that stays clear of the up axis: the one of h1/h2 the rotation keeps most horizontal.
+    Eigen::Vector3d axis = r.col(h1);
+    if (std::abs(axis[up]) > 0.9) axis = r.col(h2);
+    const double heading = std::atan2(axis[h2], axis[h1]);
+    const double c = std::cos(heading), s = std::sin(heading);
+    for (int p = 0; p < count; ++p) {
+      const double x = points(f, 3 * p + h1), y = points(f, 3 * p + h2);
+      points(f, 3 * p + h1) = c * x + s * y;   // rotate by -heading about the up axis
+      points(f, 3 * p + h2) = -s * x + c * y;
+    }
+  }
+  return points;
+}
+
+MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options) {
+  check_motion_beat_options(options);
+  return detect_motion_beats_from_points(motion_beat_points(motion), motion.frame_time_s, options);
 }
 
 MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double frame_time_s,
@@ -490,7 +526,7 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
         }
       }
       const BeatGrid grid = regularize_beats(times, o.method != BeatMethod::velocity, o.min_tempo_bpm,
-                                             o.max_tempo_bpm);
+                                             o.max_tempo_bpm, section.start_s, section.end_s);
       if (grid.period_s > 0.0) {
         section.tempo_bpm = period_s_to_bpm(grid.period_s);
         section.confidence = grid.confidence;

@@ -4,8 +4,12 @@
 // H-039), with the beat regularization of Kim, Park, Shin, "Rhythmic-motion synthesis based on
 // motion-beat analysis", ACM TOG 22(3), 2003. The method, and where we depart from the paper:
 //
-//  1. Joint positions by forward kinematics relative to the root joint (root translation removed,
-//     root orientation kept), as the paper's stage (1).
+//  1. Joint positions by forward kinematics relative to the root joint (root translation removed), as
+//     the paper's stage (1). Departure (detect_motion_beats on a Motion): the root's heading about the
+//     up axis is removed too (motion_beat_points), so a dancer's spins and turns are not movement
+//     variance; this is the body rotation that hides the beat in the paper's Charleston 93_06. Measured
+//     on the dance clips: beats stable under retiming 0.78 with, 0.72 without. The points entry
+//     detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
 //  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
 //     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
 //     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, `window_s` seconds long
@@ -24,7 +28,8 @@
 //     clip's global principal directions holding 99.99 % of the variance (exact up to that remainder).
 //  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed, `smoothing_s`),
 //     kept when the curve swings back by at least `hysteresis` times its detrended standard deviation
-//     (so sensor noise does not create beats); sub-frame times by parabolic interpolation.
+//     (so sensor noise does not create beats; the curve std after removing a 2 s moving average, so a
+//     slow drift does not raise the bar); sub-frame times by parabolic interpolation.
 //  4. Regularization (Kim et al. 2003): a histogram of the beat intervals (Gaussian kernel, 5 % wide, on
 //     log interval) gives the dominant interval TB; a regular grid t = phase + k * TB is then fitted to
 //     the coarse beats by least squares (beats within TB / 4 of the grid are inliers), tempo = 60 / TB.
@@ -36,11 +41,13 @@
 // Beyond the paper:
 //  - Component choice: the paper's Charleston failure (body rotation in PC1, the beat in PC2). PC1..PC3
 //    are each regularized and scored by their confidence; a higher PC replaces a lower one only when its
-//    confidence is higher by `component_margin` (the paper's PC1 stays the default). `component` reports
+//    confidence is higher by `component_margin` = 0.2 (the paper's PC1 stays the default, and a
+//    retimed copy of the clip does not flip to another PC on a small confidence change). `component` reports
 //    the PC used (1-based).
 //  - Confidence in [0, 1]: the F-measure between the coarse beats and the fitted grid (precision: share
-//    of coarse beats on the grid; recall: share of grid points in the beats' span that have one), times
-//    a timing factor 1 - mean |residual| / (TB / 4).
+//    of coarse beats on the grid; recall: share of the grid points over the whole clip (or section) that
+//    have one, so a few regular beats in a long clip score low), times a timing factor
+//    1 - mean |residual| / (TB / 4).
 //  - Section tempi: the clip is cut into equal sections of about `section_s` seconds (10-20 s) and each
 //    is regularized on its own (dances change tempo; the paper assumes one tempo per < 30 s). In a clip
 //    with several sections, `beat_frames` are the beats that agree with their own section's grid.
@@ -72,9 +79,9 @@ struct MotionBeatOptions {
   double window_s = 0.75;         // ST-PCA window centred on each frame, seconds, > 0 (paper: 0.5 s)
   int component = 0;              // 0: choose among PC1..max_component; k >= 1: force PC k
   int max_component = 3;          // PCs scored by the automatic choice, 1..6
-  double component_margin = 0.1;  // confidence a higher PC must gain over a lower one to replace it
+  double component_margin = 0.2;  // confidence a higher PC must gain over a lower one to replace it
   double smoothing_s = 0.04;      // Gaussian sigma applied to the curve before peak picking, s, >= 0
-  double hysteresis = 0.5;        // swing needed to confirm an extremum, in detrended curve std, > 0
+  double hysteresis = 0.3;        // swing needed to confirm an extremum, in detrended curve std, > 0
   double min_tempo_bpm = 30.0;    // range of the dominant interval TB, 0 < min < max
   double max_tempo_bpm = 300.0;
   double section_s = 15.0;        // target section length for section tempi, s, >= 5
@@ -110,6 +117,11 @@ struct MotionBeats {
                                          // of the points between consecutive beats, (file units / s)^2 / 2
 };
 
+// The points detect_motion_beats analyses: FK relative to the root with End Sites (frames x 3 * points,
+// file units), and with `remove_heading` each frame turned about the up axis (guess_world_up_axis) by
+// minus the root's heading, so turning on the spot or on a circle is not movement variance.
+PointMatrix motion_beat_points(const Motion& motion, bool remove_heading = true);
+
 // Throws ParameterError naming the first option out of range.
 void check_motion_beat_options(const MotionBeatOptions& options);
 
@@ -125,8 +137,10 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& relative_points, 
 
 // Kim et al. regularization on beat times (seconds, increasing). `alternating`: the beats alternate
 // peak/nadir, so intervals are taken between every other beat and halved. Fewer than 2 beats, or no
-// interval in [60 / max_tempo_bpm, 60 / min_tempo_bpm], give period_s == 0.
+// interval in [60 / max_tempo_bpm, 60 / min_tempo_bpm], give period_s == 0. When span_end_s >
+// span_begin_s, the confidence's recall counts the grid points of that whole span (the clip or section),
+// else those between the first and the last beat.
 BeatGrid regularize_beats(const std::vector<double>& beat_times_s, bool alternating, double min_tempo_bpm,
-                          double max_tempo_bpm);
+                          double max_tempo_bpm, double span_begin_s = 0.0, double span_end_s = 0.0);
 
 }  // namespace cadence::motion
