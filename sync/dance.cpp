@@ -2,12 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <limits>
 #include <map>
 #include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "core/beat_metrics.h"
 #include "core/error.h"
 #include "core/units.h"
+#include "motion/bvh.h"
 #include "motion/fk.h"
 #include "motion/skeleton.h"
 #include "sync/blend.h"
@@ -264,6 +270,174 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
   result.motion = render_dance(database, result.plan, music, result.segments, options);
   result.database = std::move(database);
   return result;
+}
+
+}  // namespace cadence::sync
+
+namespace cadence::sync {
+
+std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s) {
+  std::vector<double> times;
+  for (int f : beats.coarse_beat_frames) {
+    double t = frames_to_seconds(f, frame_time_s);
+    for (double refined : beats.beat_times_s)
+      if (std::abs(refined - t) <= frame_time_s) t = refined;
+    if (times.empty() || t > times.back() + 1e-9) times.push_back(t);
+  }
+  if (times.size() < beats.beat_times_s.size()) return beats.beat_times_s;
+  return times;
+}
+
+ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
+                                const motion::Skeleton* skeleton) {
+  // Decide usability from the index (names) before reading any file.
+  std::vector<std::string> reference_names;
+  std::string reference = "the --skeleton file";
+  if (skeleton != nullptr) {
+    reference_names = skeleton->names;
+  } else {
+    for (const motion::ClipAnnotation& clip : index.clips)
+      if (clip.error.empty() && planning_beats(clip.beats, clip.frame_time_s).size() >= 2) {
+        reference_names = clip.joint_names;
+        reference = clip.path;
+        break;
+      }
+  }
+  const std::set<std::string> names(reference_names.begin(), reference_names.end());
+  std::vector<std::string> warnings;
+  std::vector<ClipInput> inputs;
+  for (const motion::ClipAnnotation& clip : index.clips) {
+    if (!clip.error.empty()) {
+      warnings.push_back(clip.path + ": skipped, annotation failed: " + clip.error);
+      continue;
+    }
+    const std::vector<double> beat_times = planning_beats(clip.beats, clip.frame_time_s);
+    if (beat_times.size() < 2) {
+      warnings.push_back(clip.path + ": skipped, only " + std::to_string(beat_times.size()) + " motion beats");
+      continue;
+    }
+    const bool same = clip.joint_names.size() == reference_names.size() &&
+                      std::all_of(clip.joint_names.begin(), clip.joint_names.end(),
+                                  [&](const std::string& n) { return names.count(n) > 0; });
+    if (!same) {
+      warnings.push_back(clip.path + ": skipped, its joint names differ from the output skeleton's (" + reference + ")");
+      continue;
+    }
+    ClipInput in;
+    in.name = clip.path;
+    in.motion = motion::read_bvh(directory / clip.path);
+    in.beat_times_s = beat_times;
+    if (beat_times == clip.beats.beat_times_s) in.energy_per_beat = clip.beats.energy_per_beat;
+    inputs.push_back(std::move(in));
+  }
+  ClipDatabase db = select_usable_clips(std::move(inputs), skeleton);
+  warnings.insert(warnings.end(), db.warnings.begin(), db.warnings.end());
+  db.warnings = std::move(warnings);
+  return db;
+}
+
+std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context) {
+  using nlohmann::json;
+  const auto& clips = result.database.clips;
+  json segments = json::array();
+  for (std::size_t i = 0; i < result.plan.segments.size(); ++i) {
+    const PlanSegment& seg = result.plan.segments[i];
+    const RenderedSegment& r = result.segments[i];
+    const BeatClip& clip = clips[static_cast<std::size_t>(seg.clip)];
+    const double dt = clip.motion.frame_time_s;
+    json beat_times = json::array();
+    for (int b : seg.source_beats) beat_times.push_back(clip.beat_times_s[static_cast<std::size_t>(b)]);
+    json music_times = json::array();
+    for (int b : seg.music_beats) music_times.push_back(music.beat_times_s[static_cast<std::size_t>(b)]);
+    const double source_start = std::clamp(map_time(r.map, r.start_s), 0.0, clip.motion.duration_s());
+    const double source_end = std::clamp(map_time(r.map, r.end_s), 0.0, clip.motion.duration_s());
+    segments.push_back({{"clip", clip.name},
+                        {"source_first_frame", static_cast<int>(std::lround(seconds_to_frames(source_start, dt)))},
+                        {"source_last_frame", static_cast<int>(std::lround(seconds_to_frames(source_end, dt)))},
+                        {"source_beats", seg.source_beats},
+                        {"source_beat_times_s", beat_times},
+                        {"music_beat_first", seg.music_beats.front()},
+                        {"music_beat_last", seg.music_beats.back()},
+                        {"music_beats", seg.music_beats},
+                        {"music_beat_times_s", music_times},
+                        {"output_start_s", r.start_s},
+                        {"output_end_s", r.end_s},
+                        {"speed_ratios", seg.speed_ratios},
+                        {"instant_speed_min", r.min_speed},
+                        {"instant_speed_max", r.max_speed},
+                        {"held_s", r.held_s}});
+  }
+  json transitions = json::array();
+  for (std::size_t i = 0; i < result.plan.transitions.size(); ++i) {
+    const PlanTransition& t = result.plan.transitions[i];
+    const PlanSegment& from = result.plan.segments[static_cast<std::size_t>(t.from_segment)];
+    const PlanSegment& to = result.plan.segments[static_cast<std::size_t>(t.from_segment) + 1];
+    transitions.push_back({{"music_beat", t.music_beat},
+                           {"time_s", music.beat_times_s[static_cast<std::size_t>(t.music_beat)]},
+                           {"from_clip", clips[static_cast<std::size_t>(from.clip)].name},
+                           {"from_source_beat", from.source_beats.back()},
+                           {"to_clip", clips[static_cast<std::size_t>(to.clip)].name},
+                           {"to_source_beat", to.source_beats.front()},
+                           {"cost", std::isfinite(t.cost) ? json(t.cost) : json(nullptr)},
+                           {"weighted_cost", t.weighted_cost}});
+  }
+  json out = {{"schema", "cadence-dance-plan"},
+              {"schema_version", 1},
+              {"music", {{"path", context.music_path},
+                         {"duration_s", music.duration_s},
+                         {"tempo_bpm", context.music_tempo_bpm},
+                         {"beat_count", music.beat_times_s.size()},
+                         {"beat_times_s", music.beat_times_s}}},
+              {"output", {{"path", context.output_path},
+                          {"frame_time_s", result.motion.frame_time_s},
+                          {"frames", result.motion.frame_count()},
+                          {"duration_s", result.motion.duration_s()}}},
+              {"seed", context.seed},
+              {"speed_band", {result.plan.min_speed_ratio, result.plan.max_speed_ratio}},
+              {"blend_window_s", result.blend_window_s},
+              {"usable_clips", json::array()},
+              {"skipped", result.database.warnings},
+              {"total_cost", result.plan.total_cost},
+              {"segments", segments},
+              {"transitions", transitions}};
+  for (const BeatClip& clip : clips) out["usable_clips"].push_back(clip.name);
+  if (!context.alignment_json.empty()) out["alignment"] = json::parse(context.alignment_json);
+  return out.dump(2) + "\n";
+}
+
+std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  std::set<int> used;
+  int covered = 0;
+  for (const PlanSegment& seg : result.plan.segments) {
+    used.insert(seg.clip);
+    covered += seg.music_beats.back() - seg.music_beats.front();
+    for (double r : seg.speed_ratios) {
+      lo = std::min(lo, r);
+      hi = std::max(hi, r);
+    }
+  }
+  double worst = 0.0;
+  int worst_beat = -1;
+  for (const PlanTransition& t : result.plan.transitions)
+    if (t.cost > worst) {
+      worst = t.cost;
+      worst_beat = t.music_beat;
+    }
+  s << "dance: " << result.plan.segments.size() << " segments from " << used.size() << " of "
+    << result.database.clips.size() << " usable clips, " << covered << " of "
+    << (music.beat_times_s.size() - 1) << " music beat intervals covered, "
+    << result.motion.frame_count() << " frames at " << std::setprecision(1) << result.motion.fps() << " fps ("
+    << std::setprecision(2) << result.motion.duration_s() << " s)\n";
+  s << "speed ratio " << lo << "-" << hi << " (band " << result.plan.min_speed_ratio << "-" << result.plan.max_speed_ratio
+    << "), " << result.plan.transitions.size() << " transitions";
+  if (worst_beat >= 0)
+    s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
+      << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
+  s << "\n";
+  return s.str();
 }
 
 }  // namespace cadence::sync

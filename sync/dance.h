@@ -9,9 +9,12 @@
 // mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
 #pragma once
 
+#include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
+#include "motion/annotation.h"
 #include "motion/motion.h"
 #include "sync/plan.h"
 #include "sync/segments.h"
@@ -39,6 +42,20 @@ struct ClipDatabase {
 // with at least 2 beats) and that have at least 2 motion beats; the rest are skipped with a warning.
 // Throws Error when no clip is usable.
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
+
+// The motion beats the planner uses for a clip: every extremum the detector found (coarse_beat_frames,
+// the motion's real accents, not only those on its regular grid), at the sub-frame time of beat_times_s
+// where the two agree within a frame. Denser than beat_times_s on irregular dances, which gives the
+// planner more ways to meet the speed bound.
+std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s);
+
+// The usable clips of an annotated directory: clips whose index entry failed, has fewer than 2 beats
+// or other joint names than the output skeleton (`skeleton`, else the first clip with 2 beats) are
+// skipped with a warning without being read; the others are read (motion::read_bvh) with their
+// planning_beats (energy per beat recomputed for them). Throws IoError / ParseError from reading, Error when no
+// clip is usable.
+ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
+                                const motion::Skeleton* skeleton = nullptr);
 
 struct DanceOptions {
   PlanOptions plan;
@@ -85,5 +102,20 @@ int output_frame_count(const MusicBeats& music, double frame_time_s);
 
 // All stages. Throws Error when there are too few usable beats, ParameterError for bad options.
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options = {});
+
+// The plan JSON: music, output, speed band, each segment (source clip, source frames and beats, music
+// beat span and times, speed ratios), each transition (junction beat and time, clips, cost), the
+// skipped clips' warnings, and `alignment_json` (alignment_to_json) when not empty.
+struct PlanJsonContext {
+  std::string music_path;
+  double music_tempo_bpm = 0.0;
+  std::string output_path;
+  std::uint64_t seed = 0;
+  std::string alignment_json;
+};
+std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context);
+
+// A short summary for the terminal: segments, beats covered, speed range, worst transition.
+std::string dance_summary(const DanceResult& result, const MusicBeats& music);
 
 }  // namespace cadence::sync

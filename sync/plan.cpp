@@ -44,7 +44,8 @@ void validate(const PlanOptions& o) {
   if (o.min_segment_beats < 1) fail("min_segment_beats=" + std::to_string(o.min_segment_beats) + " must be >= 1");
   if (o.history_segments < 0) fail("history_segments must be >= 0");
   if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
-  for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight})
+  for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight,
+                   o.skipped_beat_penalty, o.extra_beat_penalty})
     if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
 }
 
@@ -71,7 +72,8 @@ struct CostModel {
     const double target = music.beat_times_s[static_cast<std::size_t>(j2)] - music.beat_times_s[static_cast<std::size_t>(j)];
     const double r = source / target;
     if (!(r >= lo * (1.0 - 1e-12) && r <= hi * (1.0 + 1e-12))) return kInf;
-    double cost = options.speed_weight * std::abs(std::log(r)) * span;
+    double cost = options.speed_weight * std::abs(std::log(r)) * span +
+                  options.skipped_beat_penalty * (span - 1) + options.extra_beat_penalty * (q - 1);
     if (!music_quantile.empty()) {
       double energy = 0.0;
       for (int i = 0; i < q; ++i) energy += graph.energy_quantile[static_cast<std::size_t>(s + i)];

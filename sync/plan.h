@@ -16,6 +16,8 @@
 //   speed       speed_weight * |log r| per music beat interval, r = source interval / music interval (the
 //               playback speed); r must lie in [1 / (1 + max_speed_change), 1 + max_speed_change], never
 //               outside (default [0.8, 1.25]);
+//   rhythm      skipped_beat_penalty per music beat a 1:2 step leaves without a motion beat, and
+//               extra_beat_penalty per motion beat a 2:1 step puts between music beats;
 //   intensity   intensity_weight * |q_music - q_motion| per music beat interval: quantiles (ranks in
 //               [0, 1]) of the music's onset strength at the beat and of the motion energy of the source
 //               interval, so loud beats get energetic motion whatever the units;
@@ -54,6 +56,8 @@ struct PlanOptions {
   double transition_weight = 6.0;   // per unit of transition cost (body heights RMS)
   double jump_penalty = 0.15;       // per jump
   double speed_weight = 1.0;        // per unit of |log r| per beat interval
+  double skipped_beat_penalty = 0.6;  // per music beat left without a motion beat (a 1:2 step)
+  double extra_beat_penalty = 0.1;    // per motion beat played between music beats (a 2:1 step)
   double intensity_weight = 0.3;    // per unit of quantile difference per beat interval
   double reuse_penalty = 0.6;       // per jump into recently used material
   int history_segments = 16;        // how far back reuse is checked, segments

@@ -6,6 +6,7 @@ add_executable(cadence
   cmd_beats.cpp
   cmd_annotate.cpp
   cmd_report.cpp
+  cmd_dance.cpp
 )
 target_include_directories(cadence PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cadence PRIVATE CADENCE_VERSION="${PROJECT_VERSION}")

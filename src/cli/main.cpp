@@ -13,6 +13,7 @@
 #include "cli/cmd_beats.h"
 #include "cli/cmd_annotate.h"
 #include "cli/cmd_report.h"
+#include "cli/cmd_dance.h"
 
 int main(int argc, char** argv) {
   using namespace cadence::cli;
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
       add_beats(app),
       add_annotate(app),
       add_report(app),
+      add_dance(app),
   };
 
   try {

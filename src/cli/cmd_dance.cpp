@@ -1,0 +1,148 @@
+#include "cli/cmd_dance.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <set>
+
+#include <CLI/CLI.hpp>
+
+#include "audio/analyze.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "motion/annotation.h"
+#include "motion/bvh.h"
+#include "sync/alignment.h"
+#include "sync/dance.h"
+
+namespace cadence::cli {
+
+namespace fs = std::filesystem;
+
+void setup_dance(CLI::App& sub, DanceCliOptions& options) {
+  sub.add_option("music", options.music, "music file (WAV, FLAC, Ogg, ...)")->required();
+  sub.add_option("--db", options.database, "motion database directory (*.bvh, annotated into DIR/index.json)")->required();
+  sub.add_option("-o,--output", options.output, "output BVH")->required();
+  sub.add_option("--plan", options.plan, "plan JSON (default: OUT with extension .plan.json)");
+  sub.add_option("--fps", options.fps, "output frame rate (default: the first usable clip's)")->check(CLI::PositiveNumber);
+  sub.add_option("--seed", options.seed, "seed for the planner's tie-breaking jitter")->capture_default_str();
+  sub.add_option("--max-speed-change", options.max_speed_change,
+                 "playback speed stays within [1/(1+x), 1+x]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
+  sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the first usable clip's)");
+}
+
+namespace {
+
+// DIR/index.json, annotated again where clips are new or changed (motion/annotation.h re-uses the rest).
+motion::MotionIndex refresh_index(const fs::path& directory) {
+  const fs::path index_path = directory / "index.json";
+  motion::MotionIndex previous;
+  motion::AnnotateOptions options;
+  std::error_code ec;
+  if (fs::exists(index_path, ec)) {
+    try {
+      previous = motion::load_index(index_path);
+      options.previous = &previous;
+    } catch (const Error& e) {
+      std::cerr << "warning: " << e.what() << "; annotating every clip again\n";
+    }
+  }
+  motion::AnnotateResult result = motion::annotate_directory(directory, options);
+  if (result.annotated > 0 || options.previous == nullptr || previous.clips.size() != result.index.clips.size()) {
+    try {
+      motion::save_index(result.index, index_path);
+      std::cerr << "annotated " << result.annotated << " clips into " << index_path.string() << "\n";
+    } catch (const IoError& e) {
+      std::cerr << "warning: cannot save the index (" << e.what() << "); using it from memory\n";
+    }
+  }
+  return std::move(result.index);
+}
+
+}  // namespace
+
+int run_dance(const DanceCliOptions& options) {
+  const fs::path music_path = options.music;
+  const fs::path database = options.database;
+  const fs::path output = options.output;
+  fs::path plan_path = options.plan;
+  if (plan_path.empty()) plan_path = fs::path(output).replace_extension(".plan.json");
+  refuse_same_file(output, music_path);
+  refuse_same_file(plan_path, music_path);
+  if (fs::path(output).lexically_normal() == plan_path.lexically_normal())
+    throw ParameterError("dance: --plan and -o name the same file " + output.string());
+  if (!fs::is_directory(database)) throw IoError(database.string() + ": not a directory");
+
+  const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
+  for (const std::string& w : analysis.warnings) std::cerr << "warning: " << w << "\n";
+  if (analysis.beat_times_s.size() < 2)
+    throw Error(music_path.string() + ": " + std::to_string(analysis.beat_times_s.size()) +
+                " beats detected; a dance needs at least 2");
+  sync::MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+
+  const motion::MotionIndex index = refresh_index(database);
+  for (const motion::ClipAnnotation& clip : index.clips) refuse_same_file(output, database / clip.path);
+  std::optional<motion::Motion> skeleton_source;
+  if (!options.skeleton.empty()) skeleton_source = motion::read_bvh(options.skeleton);
+  sync::ClipDatabase db =
+      sync::load_clip_database(database, index, skeleton_source ? &skeleton_source->skeleton : nullptr);
+  for (const std::string& w : db.warnings) std::cerr << "warning: " << w << "\n";
+
+  sync::DanceOptions dance;
+  dance.plan.max_speed_change = options.max_speed_change;
+  dance.plan.seed = options.seed;
+  if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
+  const sync::DanceResult result = sync::synthesize_dance(std::move(db), music, dance);
+
+  motion::write_bvh(result.motion, output);
+  const motion::Motion written = motion::read_bvh(output);
+
+  sync::AlignmentInputs inputs;
+  inputs.output = &written;
+  inputs.music_beats_s = music.beat_times_s;
+  std::set<int> used;
+  for (const sync::PlanSegment& seg : result.plan.segments) {
+    used.insert(seg.clip);
+    inputs.speed_ratios.insert(inputs.speed_ratios.end(), seg.speed_ratios.begin(), seg.speed_ratios.end());
+  }
+  for (int c : used) inputs.sources.push_back(&result.database.clips[static_cast<std::size_t>(c)].motion);
+  inputs.junction_times_s = result.junction_times_s;
+  inputs.min_instant_speed = std::numeric_limits<double>::infinity();
+  inputs.max_instant_speed = 0.0;
+  for (const sync::RenderedSegment& r : result.segments) {
+    inputs.min_instant_speed = std::min(inputs.min_instant_speed, r.min_speed);
+    inputs.max_instant_speed = std::max(inputs.max_instant_speed, r.max_speed);
+  }
+  inputs.band_min = result.plan.min_speed_ratio;
+  inputs.band_max = result.plan.max_speed_ratio;
+  sync::AlignmentCheckOptions check_options;
+  check_options.junction_window_s = 0.5 * result.blend_window_s;
+  const sync::AlignmentCheck check = sync::check_alignment(inputs, check_options);
+
+  sync::PlanJsonContext context;
+  context.music_path = music_path.string();
+  context.music_tempo_bpm = analysis.tempo_bpm;
+  context.output_path = output.string();
+  context.seed = options.seed;
+  context.alignment_json = sync::alignment_to_json(check);
+  const std::string plan_json = sync::dance_plan_json(result, music, context);
+  write_file_atomically(plan_path, [&](std::ostream& out) { out << plan_json; });
+
+  std::cout << "music: " << music_path.string() << ", " << analysis.tempo_bpm << " BPM, " << music.beat_times_s.size()
+            << " beats, " << analysis.duration_s << " s\n";
+  std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check);
+  std::cout << "wrote " << output.string() << " and " << plan_path.string() << "\n";
+  return kExitOk;
+}
+
+Command add_dance(CLI::App& app) {
+  auto options = std::make_shared<DanceCliOptions>();
+  CLI::App* sub = app.add_subcommand("dance", "Synthesize a BVH dance whose motion beats land on the music's beats");
+  setup_dance(*sub, *options);
+  return {sub, [options] { return run_dance(*options); }};
+}
+
+}  // namespace cadence::cli

@@ -1,0 +1,31 @@
+// `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
+//                [--max-speed-change 0.25] [--skeleton FILE.bvh]`:
+// analyzes the music, annotates DIR (or refreshes DIR/index.json when missing or stale), plans, warps
+// and blends clips so motion beats land on the music's beats (sync/dance.h), writes the BVH and the plan
+// JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
+// (sync/alignment.h) and prints a summary. Deterministic for a given seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "cli/command.h"
+
+namespace cadence::cli {
+
+struct DanceCliOptions {
+  std::string music;
+  std::string database;
+  std::string output;
+  std::string plan;              // empty: OUT with extension .plan.json
+  double fps = 0.0;              // 0: the database's
+  std::uint64_t seed = 0;
+  double max_speed_change = 0.25;
+  std::string skeleton;          // empty: the first usable clip's
+};
+
+void setup_dance(CLI::App& sub, DanceCliOptions& options);
+int run_dance(const DanceCliOptions& options);
+Command add_dance(CLI::App& app);
+
+}  // namespace cadence::cli
