@@ -36,6 +36,23 @@ TEST_CASE("analyze_music on a stereo 44.1 kHz WAV: tempo, beats, strength, wavef
   CHECK(a.warnings.empty());
 }
 
+TEST_CASE("the same music at 8, 16, 48 and 96 kHz gives the same beats", "[audio][analyze]") {
+  const auto truth = cadence::test::beat_grid(0.3, 11.5, {112.0});
+  for (double rate : {8000.0, 16000.0, 48000.0, 96000.0}) {
+    INFO(rate);
+    const auto a = analyze_samples(cadence::test::drum_pattern(truth, 12.0, rate), rate);
+    CHECK(a.tempo_bpm == Approx(112.0).epsilon(0.02));
+    CHECK(cadence::beat_f_measure(truth, a.beat_times_s, 0.070) > 0.97);
+  }
+}
+
+TEST_CASE("a very short file gives no tempo and no beats, without an exception", "[audio][analyze]") {
+  const auto a = analyze_samples(std::vector<float>(1000, 0.25f), 22050.0);
+  CHECK(a.tempo_bpm == 0.0);
+  CHECK(a.beat_times_s.empty());
+  CHECK(a.duration_s == Approx(1000.0 / 22050.0));
+}
+
 TEST_CASE("silence is not an error: tempo 0, no beats, a warning", "[audio][analyze]") {
   const std::vector<float> x(22050 * 3, 0.0f);
   const auto a = analyze_samples(x, 22050.0, {}, "quiet.wav");

@@ -81,13 +81,14 @@ TEST_CASE("blocks are consecutive and bounded", "[audio][audio_file]") {
   CHECK(info.channels == 3);
 }
 
-TEST_CASE("PCM 8/24/32-bit, float, FLAC and Ogg Vorbis decode to the same signal", "[audio][audio_file]") {
+TEST_CASE("PCM 8/24/32-bit, float, FLAC, Ogg Vorbis, Opus and MP3 decode to the same signal", "[audio][audio_file]") {
   cadence::test::TempDir dir;
   const auto x = sine(440.0, 48000.0, 48000, 0.4);
   const std::pair<const char*, int> formats[] = {
       {"u8.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_U8}, {"p24.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_24},
       {"p32.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_32}, {"f.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT},
-      {"a.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_16}, {"a.ogg", SF_FORMAT_OGG | SF_FORMAT_VORBIS}};
+      {"a.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_16}, {"a.ogg", SF_FORMAT_OGG | SF_FORMAT_VORBIS},
+      {"a.opus", SF_FORMAT_OGG | SF_FORMAT_OPUS}, {"a.mp3", SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III}};
   for (const auto& [name, format] : formats) {
     INFO(name);
     if (!write_with_sndfile(dir / name, format, 48000, 1, x)) {
