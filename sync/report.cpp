@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -533,17 +535,16 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   return in;
 }
 
-ReportPlan report_plan_from_dance(const DanceResult& dance, double speed_step_s) {
-  if (!(speed_step_s > 0.0))
-    throw ParameterError("report: speed_step_s=" + std::to_string(speed_step_s) + " must be > 0");
+ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& music) {
   ReportPlan out;
   out.band_min = dance.plan.min_speed_ratio;
   out.band_max = dance.plan.max_speed_ratio;
   const std::size_t n = std::min(dance.plan.segments.size(), dance.segments.size());
+  const auto beat_time = [&](int b) { return music.beat_times_s.at(static_cast<std::size_t>(b)); };
   for (std::size_t i = 0; i < n; ++i) {
     const PlanSegment& planned = dance.plan.segments[i];
     const RenderedSegment& rendered = dance.segments[i];
-    const BeatClip& clip = dance.database.clips[static_cast<std::size_t>(planned.clip)];
+    const BeatClip& clip = dance.database.clips.at(static_cast<std::size_t>(planned.clip));
     const double clip_end_s = clip.motion.duration_s();
     auto source_frame = [&](double output_s) {
       const double source_s = std::clamp(map_time(rendered.map, output_s), 0.0, clip_end_s);
@@ -562,13 +563,119 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, double speed_step_s)
     for (const PlanTransition& t : dance.plan.transitions)
       if (t.from_segment + 1 == static_cast<int>(i)) seg.transition_cost = t.cost;
     out.segments.push_back(seg);
-    // The time map's own speed, sampled: what was actually played, between and at the knots.
-    for (double t = rendered.start_s; t < rendered.end_s; t += speed_step_s) {
-      const double end = std::min(t + speed_step_s, rendered.end_s);
-      out.speed.push_back({t, end, map_speed(rendered.map, 0.5 * (t + end))});
-    }
+    for (std::size_t k = 0; k < planned.speed_ratios.size() && k + 1 < planned.music_beats.size(); ++k)
+      out.speed.push_back({beat_time(planned.music_beats[k]), beat_time(planned.music_beats[k + 1]), planned.speed_ratios[k]});
   }
   return out;
+}
+
+namespace {
+
+// Reading the plan JSON: every failure names the file and the field.
+struct PlanReader {
+  std::string path;
+  [[noreturn]] void fail(const std::string& field, const std::string& message) const {
+    throw ParseError(path, 0, field + ": " + message);
+  }
+  const json& member(const json& object, const std::string& key, const std::string& field) const {
+    if (!object.is_object()) fail(field, "expected an object");
+    const auto it = object.find(key);
+    if (it == object.end()) fail(field + "." + key, "missing");
+    return *it;
+  }
+  double number(const json& object, const std::string& key, const std::string& field) const {
+    const json& v = member(object, key, field);
+    if (v.is_null()) return kNaN;
+    if (!v.is_number()) fail(field + "." + key, "expected a number, found " + std::string(v.type_name()));
+    return v.get<double>();
+  }
+  int integer(const json& object, const std::string& key, const std::string& field) const {
+    const json& v = member(object, key, field);
+    if (!v.is_number_integer()) fail(field + "." + key, "expected an integer, found " + std::string(v.type_name()));
+    return v.get<int>();
+  }
+  std::vector<double> numbers(const json& object, const std::string& key, const std::string& field) const {
+    const json& v = member(object, key, field);
+    if (!v.is_array()) fail(field + "." + key, "expected an array");
+    std::vector<double> out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number()) fail(field + "." + key + "[" + std::to_string(i) + "]", "expected a number");
+      out.push_back(v[i].get<double>());
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+ReportPlan read_report_plan(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path.string() + ": cannot open the plan");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const PlanReader r{path.string()};
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Byte offset -> line for the message.
+    const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
+    const auto line = static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<long>(byte), '\n')) + 1;
+    throw ParseError(path.string(), line, std::string("not valid JSON: ") + e.what());
+  }
+  const json& schema = r.member(doc, "schema", "plan");
+  if (schema != "cadence-dance-plan") r.fail("schema", "expected \"cadence-dance-plan\"");
+  if (r.integer(doc, "schema_version", "plan") != 1) r.fail("schema_version", "expected 1");
+  ReportPlan out;
+  const std::vector<double> band = r.numbers(doc, "speed_band", "plan");
+  if (band.size() != 2 || !(band[0] > 0.0 && band[0] <= band[1])) r.fail("speed_band", "expected [min, max] with 0 < min <= max");
+  out.band_min = band[0];
+  out.band_max = band[1];
+  const json& segments = r.member(doc, "segments", "plan");
+  if (!segments.is_array()) r.fail("segments", "expected an array");
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const std::string field = "segments[" + std::to_string(i) + "]";
+    const json& s = segments[i];
+    ReportSegment seg;
+    const json& clip = r.member(s, "clip", field);
+    if (!clip.is_string()) r.fail(field + ".clip", "expected a string");
+    seg.clip = clip.get<std::string>();
+    seg.source_first_frame = r.integer(s, "source_first_frame", field);
+    seg.source_last_frame = r.integer(s, "source_last_frame", field);
+    seg.first_music_beat = r.integer(s, "music_beat_first", field);
+    seg.last_music_beat = r.integer(s, "music_beat_last", field);
+    seg.start_s = r.number(s, "output_start_s", field);
+    seg.end_s = r.number(s, "output_end_s", field);
+    if (!(std::isfinite(seg.start_s) && std::isfinite(seg.end_s) && seg.start_s <= seg.end_s))
+      r.fail(field, "output_start_s must be <= output_end_s, both finite");
+    const std::vector<double> knots = r.numbers(s, "music_beat_times_s", field);
+    const std::vector<double> ratios = r.numbers(s, "speed_ratios", field);
+    if (!knots.empty() && ratios.size() + 1 != knots.size())
+      r.fail(field + ".speed_ratios", std::to_string(ratios.size()) + " ratios for " + std::to_string(knots.size()) +
+                                          " knots, expected one per knot interval");
+    for (std::size_t k = 0; k < ratios.size(); ++k) out.speed.push_back({knots[k], knots[k + 1], ratios[k]});
+    out.segments.push_back(seg);
+  }
+  const json& transitions = r.member(doc, "transitions", "plan");
+  if (!transitions.is_array()) r.fail("transitions", "expected an array");
+  for (std::size_t i = 0; i < transitions.size() && i + 1 < out.segments.size(); ++i)
+    out.segments[i + 1].transition_cost = r.number(transitions[i], "cost", "transitions[" + std::to_string(i) + "]");
+  return out;
+}
+
+ReportMetrics write_dance_report(const std::filesystem::path& report_path, const DanceResult& dance,
+                                 const MusicBeats& music_beats, const audio::MusicAnalysis& music,
+                                 const std::filesystem::path& music_path, const std::string& motion_label,
+                                 const std::string& plan_label, const ReportOptions& options) {
+  ReportInput input = prepare_report_input(dance.motion, &music);
+  input.plan = report_plan_from_dance(dance, music_beats);
+  input.title = "Cadence report: " + (motion_label.empty() ? std::string("dance") : std::filesystem::path(motion_label).filename().string());
+  input.motion_label = motion_label;
+  input.music_label = music_path.string();
+  input.plan_label = plan_label;
+  input.audio_src = relative_url(music_path, report_path.has_parent_path() ? report_path.parent_path() : ".");
+  const ReportMetrics metrics = compute_report_metrics(input, options);
+  write_report_html(report_path, input, metrics, options);
+  return metrics;
 }
 
 ReportInput prepare_report_input(const motion::Motion& motion, const audio::MusicAnalysis* music,

@@ -159,9 +159,22 @@ void write_report_html(const std::filesystem::path& path, const ReportInput& inp
                        const ReportOptions& options = {});
 
 // The plan of a synthesized dance for the report: one block per segment (clip, the source frames its
-// time map plays over the segment's span, music beats, transition cost into it), the playback speed of
-// the time maps sampled every speed_step_s, and the planner's allowed band. Throws ParameterError for
-// speed_step_s <= 0.
-ReportPlan report_plan_from_dance(const DanceResult& dance, double speed_step_s = 0.05);
+// time map plays over the segment's span, music beats, transition cost into it), the speed ratio of
+// every knot interval (source interval / music interval, as the planner bounds it) over that interval
+// of the music, and the planner's allowed band. `music` are the beats the dance was planned on.
+ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& music);
+
+// The same from a plan JSON written by `cadence dance` (schema "cadence-dance-plan", version 1).
+// Throws IoError when the file cannot be read, ParseError "plan.json: segments[2].output_start_s: ..."
+// naming the field for malformed content.
+ReportPlan read_report_plan(const std::filesystem::path& path);
+
+// `cadence dance --report`: re-detects the motion beats of the dance (ST-PCA and kinetic-velocity
+// minima), takes its plan, computes the metrics and writes the page atomically to report_path; the
+// page's <audio> points at music_path relative to the page. Returns the metrics (for a summary).
+ReportMetrics write_dance_report(const std::filesystem::path& report_path, const DanceResult& dance,
+                                 const MusicBeats& music_beats, const audio::MusicAnalysis& music,
+                                 const std::filesystem::path& music_path, const std::string& motion_label,
+                                 const std::string& plan_label, const ReportOptions& options = {});
 
 }  // namespace cadence::sync

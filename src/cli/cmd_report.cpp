@@ -20,6 +20,8 @@ void setup_report(CLI::App& sub, ReportCommandOptions& options) {
       ->check(CLI::ExistingFile);
   sub.add_option("--music", options.music, "music file (WAV, FLAC, Ogg...); omit for a motion-only preview")
       ->check(CLI::ExistingFile);
+  sub.add_option("--plan", options.plan, "plan JSON written by `cadence dance` (segments, speed ratios)")
+      ->check(CLI::ExistingFile);
   sub.add_option("-o,--output", options.output, "the HTML page to write")->required();
   sub.add_option("--json", options.json, "also write the metrics as JSON");
   sub.add_option("--tolerance-ms", options.tolerance_ms, "beat match tolerance, ms")
@@ -37,7 +39,7 @@ void setup_report(CLI::App& sub, ReportCommandOptions& options) {
 int run_report(const ReportCommandOptions& options) {
   namespace fs = std::filesystem;
   const fs::path output = options.output;
-  for (const std::string& input : {options.motion, options.music})
+  for (const std::string& input : {options.motion, options.music, options.plan})
     if (!input.empty()) {
       refuse_same_file(output, input);
       if (!options.json.empty()) refuse_same_file(options.json, input);
@@ -53,6 +55,11 @@ int run_report(const ReportCommandOptions& options) {
     input.music_label = options.music;
     const fs::path page_dir = output.has_parent_path() ? output.parent_path() : fs::path(".");
     input.audio_src = sync::relative_url(options.music, page_dir);
+  }
+
+  if (!options.plan.empty()) {
+    input.plan = sync::read_report_plan(options.plan);
+    input.plan_label = options.plan;
   }
 
   sync::ReportOptions report_options;

@@ -1,4 +1,4 @@
-// `cadence report --motion OUT.bvh [--music MUSIC] -o REPORT.html [--json METRICS.json]`:
+// `cadence report --motion OUT.bvh [--music MUSIC] [--plan PLAN.json] -o REPORT.html [--json METRICS.json]`:
 // the alignment preview report (sync/report.h). With music: the motion's re-detected beats against the
 // music's; motion only: a preview of the clip's motion beats and tempo. Prints a short summary.
 #pragma once
@@ -12,6 +12,7 @@ namespace cadence::cli {
 struct ReportCommandOptions {
   std::string motion;        // the BVH to preview (a dance written by `cadence dance`, or any clip)
   std::string music;         // optional music file; the page's <audio> points at it by relative path
+  std::string plan;          // optional plan JSON written by `cadence dance`
   std::string output;        // the HTML page
   std::string json;          // optional metrics JSON
   double tolerance_ms = 70.0;  // beat match tolerance

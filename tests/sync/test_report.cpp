@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "core/error.h"
 #include "motion/bvh.h"
 #include "sync/report.h"
+#include "test_support.h"
 
 using namespace cadence;
 using namespace cadence::sync;
@@ -276,4 +278,47 @@ TEST_CASE("make_report_input takes points, parents, feet and curves from the lib
   const ReportInput alone = make_report_input(mo, beats, nullptr, nullptr);
   CHECK_FALSE(alone.has_music);
   CHECK(compute_report_metrics(alone).foot_skate.foot_points.size() == 3);
+}
+
+TEST_CASE("read_report_plan reads the plan JSON of cadence dance", "[sync][report]") {
+  cadence::test::TempDir dir;
+  const json plan = {
+      {"schema", "cadence-dance-plan"},
+      {"schema_version", 1},
+      {"speed_band", {0.8, 1.25}},
+      {"segments",
+       {{{"clip", "a.bvh"}, {"source_first_frame", 0}, {"source_last_frame", 240}, {"music_beat_first", 0},
+         {"music_beat_last", 2}, {"output_start_s", 0.0}, {"output_end_s", 1.25},
+         {"music_beat_times_s", {0.25, 0.75, 1.25}}, {"speed_ratios", {0.9, 1.2}}},
+        {{"clip", "b.bvh"}, {"source_first_frame", 30}, {"source_last_frame", 200}, {"music_beat_first", 2},
+         {"music_beat_last", 3}, {"output_start_s", 1.25}, {"output_end_s", 2.0},
+         {"music_beat_times_s", {1.25, 1.75}}, {"speed_ratios", {1.0}}}}},
+      {"transitions", {{{"music_beat", 2}, {"cost", 0.3}}}}};
+  const auto path = dir / "plan.json";
+  { std::ofstream(path) << plan.dump(2); }
+  const ReportPlan p = read_report_plan(path);
+  REQUIRE(p.segments.size() == 2);
+  CHECK(p.segments[1].clip == "b.bvh");
+  CHECK(p.segments[1].source_first_frame == 30);
+  CHECK(p.segments[1].first_music_beat == 2);
+  CHECK(std::isnan(p.segments[0].transition_cost));
+  CHECK(p.segments[1].transition_cost == Approx(0.3));
+  REQUIRE(p.speed.size() == 3);
+  CHECK(p.speed[1].start_s == Approx(0.75));
+  CHECK(p.speed[1].end_s == Approx(1.25));
+  CHECK(p.speed[1].ratio == Approx(1.2));
+  CHECK(p.band_max == Approx(1.25));
+
+  json bad = plan;
+  bad["segments"][1]["output_start_s"] = "soon";
+  { std::ofstream(path) << bad.dump(); }
+  REQUIRE_THROWS_AS(read_report_plan(path), ParseError);
+  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("plan.json: segments[1].output_start_s: expected a number"));
+  bad = plan;
+  bad["segments"][0]["speed_ratios"] = {0.9};
+  { std::ofstream(path) << bad.dump(); }
+  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("segments[0].speed_ratios: 1 ratios for 3 knots"));
+  { std::ofstream(path) << "{\n  \"schema\": \"cadence-dance-plan\",\n  oops\n}\n"; }
+  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("plan.json:3: not valid JSON"));
+  REQUIRE_THROWS_AS(read_report_plan(dir / "missing.json"), IoError);
 }
