@@ -10,3 +10,8 @@ target_link_libraries(bench_audio PRIVATE cadence::audio cadence_warnings)
 add_executable(bench_motion bench_motion.cpp)
 target_compile_definitions(bench_motion PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_motion PRIVATE cadence::motion cadence_warnings)
+
+# Motion beats: annotate throughput, parse / FK / ST-PCA breakdown, one core and all cores (issue 3).
+add_executable(bench_annotate bench_annotate.cpp)
+target_compile_definitions(bench_annotate PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_annotate PRIVATE cadence::motion cadence_warnings)

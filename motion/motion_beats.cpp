@@ -19,7 +19,7 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 // Share of the clip's total variance the reduced basis keeps (the ST-PCA runs in that subspace).
-constexpr double kKeptVariance = 0.9999;
+constexpr double kKeptVariance = 0.999;
 // Orthogonal-iteration steps per frame; warm-started from the previous frame's vectors.
 constexpr int kTrackingIterations = 2;
 // Detrending window for the curve's standard deviation (the hysteresis unit), seconds.
@@ -163,27 +163,29 @@ void orthonormalize(MatrixXd& v, const MatrixXd& fallback) {
 MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
   const int n = static_cast<int>(z.rows());
   const int r = static_cast<int>(z.cols());
+  const MatrixXd zt = z.transpose();  // r x frames: one frame contiguous
   MatrixXd curves = MatrixXd::Zero(n, k);
-  VectorXd s1 = VectorXd::Zero(r);
-  MatrixXd s2 = MatrixXd::Zero(r, r);
+  VectorXd s1 = VectorXd::Zero(r), mean(r), step(r);
+  MatrixXd s2 = MatrixXd::Zero(r, r);  // lower triangle: sum of z z^T over the window
+  MatrixXd v(r, k), v_prev(r, k), w(r, k);
+  Eigen::RowVectorXd mean_dot(k);
   int lo = 0, hi = -1;
-  MatrixXd v(r, k), v_prev(r, k), cov(r, r);
   for (int t = 0; t < n; ++t) {
     const int new_lo = std::max(0, t - half), new_hi = std::min(n - 1, t + half);
     while (hi < new_hi) {
       ++hi;
-      s1 += z.row(hi).transpose();
-      s2.selfadjointView<Eigen::Lower>().rankUpdate(z.row(hi).transpose(), 1.0);
+      s1 += zt.col(hi);
+      s2.selfadjointView<Eigen::Lower>().rankUpdate(zt.col(hi), 1.0);
     }
     while (lo < new_lo) {
-      s1 -= z.row(lo).transpose();
-      s2.selfadjointView<Eigen::Lower>().rankUpdate(z.row(lo).transpose(), -1.0);
+      s1 -= zt.col(lo);
+      s2.selfadjointView<Eigen::Lower>().rankUpdate(zt.col(lo), -1.0);
       ++lo;
     }
     const double count = hi - lo + 1;
-    const VectorXd mean = s1 / count;
-    cov.triangularView<Eigen::Lower>() = s2 / count - mean * mean.transpose();
+    mean = s1 / count;
     if (t == 0) {
+      MatrixXd cov = s2 / count - mean * mean.transpose();
       Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);  // reads the lower triangle
       for (int j = 0; j < k; ++j) v.col(j) = es.eigenvectors().col(r - 1 - j);
       v_prev = v;
@@ -191,14 +193,17 @@ MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
     }
     v_prev = v;
     for (int it = 0; it < kTrackingIterations; ++it) {
-      v = cov.selfadjointView<Eigen::Lower>() * v;
+      // Window covariance times v without forming it: (S2 / n - mean mean^T) v.
+      w.noalias() = s2.selfadjointView<Eigen::Lower>() * v;
+      mean_dot.noalias() = mean.transpose() * v;
+      v.noalias() = w / count - mean * mean_dot;
       orthonormalize(v, v_prev);
     }
+    step = zt.col(t) - zt.col(t - 1);
     for (int j = 0; j < k; ++j) {
       // The paper's reversal, eq. (3): keep each basis pointing the way it pointed a frame ago.
       if (v.col(j).dot(v_prev.col(j)) < 0.0) v.col(j) = -v.col(j);
-      const double step = (z.row(t) - z.row(t - 1)).dot(0.5 * (v.col(j) + v_prev.col(j)));
-      curves(t, j) = curves(t - 1, j) + step;
+      curves(t, j) = curves(t - 1, j) + 0.5 * step.dot(v.col(j) + v_prev.col(j));
     }
   }
   return curves;
@@ -405,7 +410,7 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
 
 PointMatrix motion_beat_points(const Motion& motion, bool remove_heading) {
   FkOptions fk;
-  fk.include_end_sites = true;
+  fk.include_end_sites = false;  // the paper's joint positions; End Sites add no degree of freedom
   fk.relative_to_root = true;
   PointMatrix points = forward_kinematics(motion, fk);
   if (!remove_heading || motion.frame_count() == 0) return points;
