@@ -8,8 +8,9 @@
 //      so the actual frame rate is rate / hop (e.g. 22050 / 220 = 100.23 frames/s), kept exactly;
 //   3. triangular filterbank with bands_per_octave bands per octave between min_hz and max_hz, centred on
 //      FFT bins (bands that would share a bin are merged, as in madmom);
-//   4. log compression log10(1 + log_gain * m): log_gain = 1e4 puts the knee at -80 dBFS, so the flux
-//      measures level ratios (independent of the recording level) and peaks early in slow attacks;
+//   4. log compression log10(1 + log_gain * m): log_gain = 1e5 puts the knee at -100 dBFS, the 16-bit noise
+//      floor, so the flux measures level ratios (a -20 dB copy gives the same beats) and peaks early in
+//      slow attacks;
 //   5. SuperFlux: sum over bands of max(0, L[t][b] - max(L[t - diff_frames][b-1..b+1])) (a 3-band maximum
 //      filter over the reference frame suppresses vibrato);
 //   6. normalization: divided by the standard deviation over the file (values >= 0, dimensionless).
@@ -30,7 +31,7 @@ struct OnsetOptions {
   double min_hz = 30.0;            // lowest filterbank band centre, Hz, > 0
   double max_hz = 16000.0;         // highest band centre, Hz (capped at 0.45 * analysis rate)
   int bands_per_octave = 12;       // filterbank resolution, [1, 48]
-  double log_gain = 1.0e4;         // log compression factor (see 4.), > 0
+  double log_gain = 1.0e5;         // log compression factor (see 4.), > 0
   int max_filter_bands = 3;        // width of the frequency maximum filter in bands (odd, >= 1)
   int diff_frames = 1;             // frame distance of the difference, >= 1
   double low_band_max_hz = 200.0;  // upper edge of the bass envelope, Hz
