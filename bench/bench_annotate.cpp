@@ -34,6 +34,12 @@ double thread_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 double wall_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -146,18 +152,21 @@ int main(int argc, char** argv) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::printf("database: %.0f MB, %.0f frames, %zu clips per copy\n", db_bytes / 1e6, db_frames, files.size());
   for (int jobs : {1, cores}) {
-    std::vector<double> times;
+    std::vector<double> times, cpu_times;
     for (int r = 0; r < std::max(1, repeats / 3); ++r) {
       cadence::motion::AnnotateOptions o;
       o.jobs = jobs;
-      const double t0 = wall_seconds();
+      const double t0 = wall_seconds(), c0 = process_cpu_seconds();
       const cadence::motion::AnnotateResult result = cadence::motion::annotate_directory(db, o);
       times.push_back(wall_seconds() - t0);
+      cpu_times.push_back(process_cpu_seconds() - c0);
       g_sink = g_sink + result.annotated;
     }
-    const double t = median(times);
-    std::printf("annotate_directory, %d job(s): %.2f s wall, %.0f frames/s, %.1f MB/s (%.0f frames/s per job)\n",
-                jobs, t, db_frames / t, db_bytes / 1e6 / t, db_frames / t / jobs);
+    const double t = median(times), c = median(cpu_times);
+    // Wall time depends on what else runs on the machine; CPU time per frame is the per-core figure.
+    std::printf("annotate_directory, %d job(s): %.2f s wall (%.0f frames/s, %.1f MB/s), %.2f s CPU "
+                "(%.0f frames/s, %.1f MB/s per core)\n",
+                jobs, t, db_frames / t, db_bytes / 1e6 / t, c, db_frames / c, db_bytes / 1e6 / c);
   }
   std::printf("peak resident memory: %.0f MB (largest clip %.1f MB)\n", peak_rss_mb(),
               [&] {

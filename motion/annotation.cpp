@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <iterator>
 #include <mutex>
 #include <sstream>
 #include <system_error>
@@ -187,10 +186,13 @@ std::int64_t mtime_ns_of(const std::filesystem::path& path) {
 }
 
 std::string read_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw IoError(path.string() + ": cannot open for reading");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw IoError(path.string() + ": read failed");
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw IoError(path.string() + ": cannot read its size");
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size)) throw IoError(path.string() + ": read failed");
   return bytes;
 }
 

@@ -24,8 +24,9 @@
 //     There are no window boundaries, so joining cannot create extrema (a literal implementation puts
 //     ~80 % of the beats within 10 % of a boundary and fakes 60 / window BPM). For a window covering
 //     the whole clip this is exactly global PCA. The local PCs are tracked by orthogonal iteration
-//     warm-started from the previous frame on a running covariance; the PCA runs in the subspace of the
-//     clip's global principal directions holding 99.99 % of the variance (exact up to that remainder).
+//     warm-started from the previous frame (two steps per frame) on a running covariance; the PCA runs in
+//     the subspace of the clip's global principal directions holding 99.9 % of the variance (exact up to
+//     that remainder; 10-28 dimensions instead of 66-159 on the shared clips).
 //  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed, `smoothing_s`),
 //     kept when the curve swings back by at least `hysteresis` times its detrended standard deviation
 //     (so sensor noise does not create beats; the curve std after removing a 2 s moving average, so a
@@ -117,20 +118,22 @@ struct MotionBeats {
                                          // of the points between consecutive beats, (file units / s)^2 / 2
 };
 
-// The points detect_motion_beats analyses: FK relative to the root with End Sites (frames x 3 * points,
-// file units), and with `remove_heading` each frame turned about the up axis (guess_world_up_axis) by
-// minus the root's heading, so turning on the spot or on a circle is not movement variance.
+// The points detect_motion_beats analyses: the joints by FK relative to the root, without End Sites (the
+// paper's joint positions; frames x 3 * joints, file units), and with `remove_heading` each frame turned
+// about the up axis (guess_world_up_axis) by minus the root's heading, so turning on the spot or on a
+// circle is not movement variance.
 PointMatrix motion_beat_points(const Motion& motion, bool remove_heading = true);
 
 // Throws ParameterError naming the first option out of range.
 void check_motion_beat_options(const MotionBeatOptions& options);
 
-// Beats of a clip: FK relative to the root (End Sites included), then detect_motion_beats_from_points.
+// Beats of a clip: motion_beat_points (joints relative to the root, heading removed), then
+// detect_motion_beats_from_points.
 // Throws ParameterError for options out of range.
 MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options = {});
 
-// Beats from root-relative point positions: frames x (3 * points), as forward_kinematics with
-// FkOptions{.relative_to_root = true} returns; frame_time_s > 0. Throws ParameterError for bad options,
+// Beats from root-relative point positions: frames x (3 * points), as motion_beat_points or
+// forward_kinematics with FkOptions{.relative_to_root = true} return; frame_time_s > 0. Throws ParameterError for bad options,
 // a non-positive frame time or non-finite points. Clips with fewer than 3 frames give no beats.
 MotionBeats detect_motion_beats_from_points(const PointMatrix& relative_points, double frame_time_s,
                                             const MotionBeatOptions& options = {});
