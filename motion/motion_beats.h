@@ -8,7 +8,7 @@
 //     the paper's stage (1). Departure (detect_motion_beats on a Motion): the root's heading about the
 //     up axis is removed too (motion_beat_points), so a dancer's spins and turns are not movement
 //     variance; this is the body rotation that hides the beat in the paper's Charleston 93_06. Measured
-//     on the dance clips: beats stable under retiming 0.78 with, 0.72 without. The points entry
+//     on the dance clips when it was introduced: beats stable under retiming 0.78 with, 0.72 without. The points entry
 //     detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
 //  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
 //     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
