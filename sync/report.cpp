@@ -662,11 +662,11 @@ ReportPlan read_report_plan(const std::filesystem::path& path) {
   return out;
 }
 
-ReportMetrics write_dance_report(const std::filesystem::path& report_path, const DanceResult& dance,
-                                 const MusicBeats& music_beats, const audio::MusicAnalysis& music,
-                                 const std::filesystem::path& music_path, const std::string& motion_label,
+ReportMetrics write_dance_report(const std::filesystem::path& report_path, const motion::Motion& written,
+                                 const DanceResult& dance, const MusicBeats& music_beats,
+                                 const audio::MusicAnalysis& music, const std::filesystem::path& music_path, const std::string& motion_label,
                                  const std::string& plan_label, const ReportOptions& options) {
-  ReportInput input = prepare_report_input(dance.motion, &music);
+  ReportInput input = prepare_report_input(written, &music);
   input.plan = report_plan_from_dance(dance, music_beats);
   input.title = "Cadence report: " + (motion_label.empty() ? std::string("dance") : std::filesystem::path(motion_label).filename().string());
   input.motion_label = motion_label;

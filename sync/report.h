@@ -169,12 +169,12 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& mu
 // naming the field for malformed content.
 ReportPlan read_report_plan(const std::filesystem::path& path);
 
-// `cadence dance --report`: re-detects the motion beats of the dance (ST-PCA and kinetic-velocity
-// minima), takes its plan, computes the metrics and writes the page atomically to report_path; the
+// `cadence dance --report`: re-detects the motion beats of the written dance `written` (the BVH read
+// back; ST-PCA and kinetic-velocity minima), takes the plan of `dance`, computes the metrics and writes the page atomically to report_path; the
 // page's <audio> points at music_path relative to the page. Returns the metrics (for a summary).
-ReportMetrics write_dance_report(const std::filesystem::path& report_path, const DanceResult& dance,
-                                 const MusicBeats& music_beats, const audio::MusicAnalysis& music,
-                                 const std::filesystem::path& music_path, const std::string& motion_label,
+ReportMetrics write_dance_report(const std::filesystem::path& report_path, const motion::Motion& written,
+                                 const DanceResult& dance, const MusicBeats& music_beats,
+                                 const audio::MusicAnalysis& music, const std::filesystem::path& music_path, const std::string& motion_label,
                                  const std::string& plan_label, const ReportOptions& options = {});
 
 }  // namespace cadence::sync

@@ -17,6 +17,7 @@
 #include "motion/bvh.h"
 #include "sync/alignment.h"
 #include "sync/dance.h"
+#include "sync/report.h"
 
 namespace cadence::cli {
 
@@ -32,6 +33,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--max-speed-change", options.max_speed_change,
                  "playback speed stays within [1/(1+x), 1+x]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the first usable clip's)");
+  sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
 }
 
 namespace {
@@ -72,6 +74,7 @@ int run_dance(const DanceCliOptions& options) {
   if (plan_path.empty()) plan_path = fs::path(output).replace_extension(".plan.json");
   refuse_same_file(output, music_path);
   refuse_same_file(plan_path, music_path);
+  if (!options.report.empty()) refuse_same_file(options.report, music_path);
   if (fs::path(output).lexically_normal() == plan_path.lexically_normal())
     throw ParameterError("dance: --plan and -o name the same file " + output.string());
   if (!fs::is_directory(database)) throw IoError(database.string() + ": not a directory");
@@ -130,11 +133,15 @@ int run_dance(const DanceCliOptions& options) {
   context.alignment_json = sync::alignment_to_json(check);
   const std::string plan_json = sync::dance_plan_json(result, music, context);
   write_file_atomically(plan_path, [&](std::ostream& out) { out << plan_json; });
+  if (!options.report.empty())
+    sync::write_dance_report(options.report, written, result, music, analysis, music_path, output.string(),
+                             plan_path.string());
 
   std::cout << "music: " << music_path.string() << ", " << analysis.tempo_bpm << " BPM, " << music.beat_times_s.size()
             << " beats, " << analysis.duration_s << " s\n";
   std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check);
-  std::cout << "wrote " << output.string() << " and " << plan_path.string() << "\n";
+  std::cout << "wrote " << output.string() << " and " << plan_path.string()
+            << (options.report.empty() ? std::string() : " and " + options.report) << "\n";
   return kExitOk;
 }
 

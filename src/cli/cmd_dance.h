@@ -22,6 +22,7 @@ struct DanceCliOptions {
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
   std::string skeleton;          // empty: the first usable clip's
+  std::string report;            // optional HTML alignment report (sync/report.h), as `cadence report`
 };
 
 void setup_dance(CLI::App& sub, DanceCliOptions& options);
