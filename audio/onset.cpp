@@ -162,7 +162,6 @@ std::vector<Band> make_filterbank(const OnsetOptions& o, double rate_hz, int fft
     double area = 0.0;
     for (int k = lo; k <= hi; ++k) {
       double w = k <= mid ? static_cast<double>(k - lo) / (mid - lo) : static_cast<double>(hi - k) / (hi - mid);
-      // Narrow bands (adjacent bins) would get zero weight at the edges only: keep the centre bin.
       band.weights.push_back(static_cast<float>(w));
       area += w;
     }

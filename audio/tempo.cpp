@@ -87,7 +87,7 @@ double interpolate(const std::vector<double>& a, double lag) {
   return a[i] * (1.0 - f) + a[i + 1] * f;
 }
 
-constexpr int kCombMultiples = 6;
+constexpr int kCombMultiples = 6;  // the largest multiple the comb reads (triple meter: 6 tau)
 constexpr double kGridStep = 1.01;  // BPM grid ratio: 1 % steps, below the 4 % tempo tolerance
 
 struct Grid {
