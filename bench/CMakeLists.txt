@@ -2,7 +2,7 @@
 
 # Music analysis: the corpus scorer and the speed/memory benchmark (issue 4).
 add_executable(score_beats score_beats.cpp)
-target_link_libraries(score_beats PRIVATE cadence::audio cadence_warnings)
+target_link_libraries(score_beats PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(bench_audio bench_audio.cpp)
 target_link_libraries(bench_audio PRIVATE cadence::audio cadence_warnings)
 
@@ -15,3 +15,8 @@ target_link_libraries(bench_motion PRIVATE cadence::motion cadence_warnings)
 add_executable(bench_annotate bench_annotate.cpp)
 target_compile_definitions(bench_annotate PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_annotate PRIVATE cadence::motion cadence_warnings)
+
+# Alignment report: metrics and page rendering on a 5-minute 120 fps dance (issue 6); the page's load
+# time in Chromium is measured by bench/report_load.sh.
+add_executable(bench_report bench_report.cpp)
+target_link_libraries(bench_report PRIVATE cadence::sync cadence_warnings)

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "audio/analyze.h"
 #include "core/beat_metrics.h"
 #include "core/error.h"
@@ -71,13 +73,28 @@ int main(int argc, char** argv) {
     else if (key == "--other-name") other_name = argv[i + 1];
     else if (key == "--tempo-hint") options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
   }
+  // Optional: manifest.json with per-file "downbeats" (bar starts, s) and "meter".
+  nlohmann::json manifest;
+  if (std::ifstream m(dir / "manifest.json"); m) manifest = nlohmann::json::parse(m, nullptr, false);
+  auto reference_downbeats = [&](const std::string& name, int& meter) {
+    std::vector<double> out;
+    if (!manifest.is_array()) return out;
+    for (const auto& e : manifest)
+      if (e.value("name", "") == name) {
+        meter = e.value("meter", 0);
+        if (e.contains("downbeats")) out = e["downbeats"].get<std::vector<double>>();
+      }
+    return out;
+  };
+  double sum_down_f = 0.0;
+  int meter_ok = 0, down_files = 0;
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().extension() == ".wav" && fs::exists(fs::path(e.path()).replace_extension(".beats")))
       files.push_back(e.path());
   std::sort(files.begin(), files.end());
 
-  std::printf("%-28s %7s %7s %6s %5s %5s %8s %4s", "file", "refBPM", "estBPM", "F", "acc1", "acc2", "off_ms", "bpb");
+  std::printf("%-28s %7s %7s %6s %5s %5s %8s %4s %6s", "file", "refBPM", "estBPM", "F", "acc1", "acc2", "off_ms", "bpb", "downF");
   if (!other.empty()) std::printf(" | %-6s %6s %7s", other_name.c_str(), "F", "BPM");
   std::printf("\n");
   double sum_f = 0.0, sum_other_f = 0.0;
@@ -102,8 +119,17 @@ int main(int argc, char** argv) {
     sum_f += f;
     acc1 += ok1;
     acc2 += ok2;
-    std::printf("%-28s %7.2f %7.2f %6.3f %5s %5s %8.1f %4d", name.c_str(), ref_bpm, a.tempo_bpm, f, ok1 ? "yes" : "no",
-                ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5), a.beats_per_bar);
+    int meter = 0;
+    const auto ref_down = cadence::trim_beats(reference_downbeats(name, meter), 5.0);
+    double down_f = -1.0;
+    if (!ref_down.empty()) {
+      down_f = cadence::beat_f_measure(ref_down, cadence::trim_beats(a.downbeat_times_s, 5.0), 0.070);
+      sum_down_f += down_f;
+      meter_ok += a.beats_per_bar == meter;
+      ++down_files;
+    }
+    std::printf("%-28s %7.2f %7.2f %6.3f %5s %5s %8.1f %4d %6.3f", name.c_str(), ref_bpm, a.tempo_bpm, f, ok1 ? "yes" : "no",
+                ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5), a.beats_per_bar, down_f);
     if (!other.empty()) {
       const std::vector<double> est = read_times(other / (name + ".txt"));
       const double fo = cadence::beat_f_measure(ref5, cadence::trim_beats(est, 5.0), 0.070);
@@ -119,5 +145,7 @@ int main(int argc, char** argv) {
   std::printf("mean F %.3f, tempo Acc1 %d/%zu, Acc2 %d/%zu", n ? sum_f / n : 0.0, acc1, files.size(), acc2, files.size());
   if (!other.empty()) std::printf(" | %s: mean F %.3f, tempo Acc1 %d/%zu", other_name.c_str(), n ? sum_other_f / n : 0.0, other_acc1, files.size());
   std::printf("\n");
+  if (down_files > 0)
+    std::printf("downbeats: mean F %.3f (+-70 ms, after 5 s), meter right on %d/%d\n", sum_down_f / down_files, meter_ok, down_files);
   return 0;
 }
