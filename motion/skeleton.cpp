@@ -80,17 +80,14 @@ std::vector<int> torso_and_legs(const Skeleton& skeleton) {
   std::vector<int> subtree(static_cast<std::size_t>(joints), 1);
   for (int j = joints - 1; j > 0; --j)
     subtree[static_cast<std::size_t>(skeleton.parents[static_cast<std::size_t>(j)])] += subtree[static_cast<std::size_t>(j)];
-  int branch = 0;
-  while (true) {
-    int children = 0, only_child = -1;
-    for (int j = branch + 1; j < joints; ++j)
-      if (skeleton.parents[static_cast<std::size_t>(j)] == branch) {
-        ++children;
-        only_child = j;
-      }
-    if (children != 1) break;
-    branch = only_child;
+  std::vector<int> child_count(static_cast<std::size_t>(joints), 0), last_child(static_cast<std::size_t>(joints), -1);
+  for (int j = 1; j < joints; ++j) {
+    const auto p = static_cast<std::size_t>(skeleton.parents[static_cast<std::size_t>(j)]);
+    ++child_count[p];
+    last_child[p] = j;
   }
+  int branch = 0;
+  while (child_count[static_cast<std::size_t>(branch)] == 1) branch = last_child[static_cast<std::size_t>(branch)];
   int torso = -1;
   for (int j = branch + 1; j < joints; ++j)
     if (skeleton.parents[static_cast<std::size_t>(j)] == branch &&

@@ -162,6 +162,8 @@ TEST_CASE("a very deep hierarchy parses, runs FK and writes without recursion", 
   CHECK(m.skeleton.parents.back() == kDepth - 2);
   const PointMatrix p = forward_kinematics(m);
   CHECK(p(0, 3 * (kDepth - 1) + 1) == Approx(kDepth - 1));
+  CHECK(guess_up_axis(m.skeleton) == Axis::Y);  // a chain along Y: no torso/legs split, tallest extent
+  CHECK(guess_world_up_axis(m) == Axis::Y);
   const cadence::test::TempDir dir;
   write_bvh(m, dir / "deep.bvh");
   CHECK(read_bvh(dir / "deep.bvh").skeleton.joint_count() == kDepth);

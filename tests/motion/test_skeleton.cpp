@@ -98,3 +98,12 @@ TEST_CASE("the bundled CMU clip stands along Y", "[motion][skeleton]") {
   CHECK(guess_up_axis(m.skeleton) == Axis::Y);
   CHECK(rest_height(m.skeleton, Axis::Y) > 20.0);
 }
+
+TEST_CASE("torso_and_legs splits the hips' subtrees by size", "[motion][skeleton]") {
+  const Skeleton s = t_pose(1, 0);
+  const std::vector<int> part = torso_and_legs(s);
+  CHECK(part == std::vector<int>{0, -1, -1, -1, -1, 1, 1, 1, 1, 1, 1, 1});
+  CHECK(dominant_axis(Eigen::Vector3d(0.5, -2.0, 1.0)) == 1);
+  CHECK(dominant_axis(Eigen::Vector3d(3.0, 3.0, 1.0)) == 1);  // ties go to Y
+  CHECK(dominant_axis(Eigen::Vector3d(0.0, 1.0, -4.0)) == 2);
+}
