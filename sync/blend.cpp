@@ -127,8 +127,16 @@ motion::Motion pin_planted_feet(const motion::Motion& motion, const GroundFrame&
       ++drifting;
     }
     if (drifting > 0) shift -= drift_sum / drifting;
-    out.channels(f, columns[ground.a]) += shift[0];
-    out.channels(f, columns[ground.b]) += shift[1];
+  }
+  // The exact per-frame pin would switch the root's correction velocity on and off with the contacts
+  // (an acceleration spike); the blend slides a planted foot from where one segment puts it to where
+  // the other does along the blend weight, so the same C1 smoothstep profile of the total shift
+  // cancels it and keeps the root's velocity continuous at both ends of the window.
+  const double span = std::max(1, last - first);
+  for (int f = first; f <= last; ++f) {
+    const double w = blend_weight(static_cast<double>(f - first) / span);
+    out.channels(f, columns[ground.a]) += w * shift[0];
+    out.channels(f, columns[ground.b]) += w * shift[1];
   }
   for (int f = last + 1; f < motion.frame_count(); ++f) {
     out.channels(f, columns[ground.a]) += shift[0];

@@ -7,8 +7,9 @@
 // continuous once the blend is applied). Across a window centred on the junction the two segments are
 // mixed with a C1 smoothstep weight: root positions interpolated linearly, joint rotations slerped.
 // While a foot is planted in both segments during the window, the root is shifted along the ground so
-// that the planted foot keeps its ground position (no foot sliding from the blend); the shift reached
-// at the end of the window is kept for the rest of the output, so nothing jumps.
+// that the planted foot ends the window where it started it (the slide the blend would cause is
+// cancelled along the blend's own profile); the shift is kept for the rest of the output, so nothing
+// jumps.
 #pragma once
 
 #include <vector>
@@ -68,9 +69,10 @@ PoseTrack blend_tracks(const PoseTrack& a, const PoseTrack& b, const std::vector
 
 // Foot pinning over frames [first, last] of `motion`: `planted` (one row per frame of the window, one
 // column per foot point) marks where a foot point (index into forward_kinematics' points) is planted.
-// From the first planted frame of a foot on, the root is shifted along the ground so the foot keeps its
-// ground position (two planted feet: their mean drift); the shift reached at `last` is applied to every
-// later frame. Returns the corrected motion.
+// The total ground drift of the planted feet over the window (two planted feet: their mean drift,
+// counted only while planted) is cancelled by shifting the root along the ground with the C1 smoothstep
+// profile of the blend, which follows a foot slid by the blend itself and keeps the root's velocity
+// continuous; the shift reached at `last` is applied to every later frame. Returns the corrected motion.
 motion::Motion pin_planted_feet(const motion::Motion& motion, const GroundFrame& ground,
                                 const std::vector<int>& foot_points, int first, int last,
                                 const std::vector<std::vector<bool>>& planted);

@@ -148,6 +148,20 @@ std::vector<std::vector<bool>> foot_contacts(const motion::Motion& m, const std:
   return contact;
 }
 
+// Slerp from a to b along the arc the signs given imply (no hemisphere flip), normalized.
+Eigen::Quaterniond slerp_along(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double w) {
+  const double d = std::clamp(a.dot(b), -1.0, 1.0);
+  Eigen::Quaterniond q;
+  if (std::abs(d) > 0.9995) {
+    q.coeffs() = (1.0 - w) * a.coeffs() + w * b.coeffs();
+  } else {
+    const double theta = std::acos(d);
+    const double s = std::sin(theta);
+    q.coeffs() = (std::sin((1.0 - w) * theta) / s) * a.coeffs() + (std::sin(w * theta) / s) * b.coeffs();
+  }
+  return q.normalized();
+}
+
 Eigen::Vector3d root_position_of(const motion::Skeleton& skeleton, const PoseTrack& track) {
   return track_root_position(skeleton, track, 0);
 }
@@ -191,6 +205,8 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   out.positions.resize(frames, skeleton.channel_count());
   out.rotations.resize(frames, 4 * skeleton.joint_count());
   const int joints = skeleton.joint_count();
+  std::vector<Eigen::Quaterniond> previous_a(static_cast<std::size_t>(joints)), previous_b(static_cast<std::size_t>(joints));
+  std::pair<std::size_t, std::size_t> window_pair = {count, count};
   std::size_t i = 0;
   for (int f = 0; f < frames; ++f) {
     const double t = frames_to_seconds(f, dt);
@@ -214,8 +230,24 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
       continue;
     }
     out.positions.row(f) = (1.0 - w) * tracks[a].positions.row(fa) + w * tracks[b].positions.row(fb);
-    for (int j = 0; j < joints; ++j)
-      set_track_rotation(out, f, j, track_rotation(tracks[a], fa, j).slerp(w, track_rotation(tracks[b], fb, j)).normalized());
+    // Quaternion signs are tracked through the window (shortest path chosen at its first frame, then
+    // kept): a per-frame shortest-path slerp flips hemisphere when the two rotations pass 90 degrees of
+    // quaternion angle apart (180 degrees of rotation; noisy toe joints do), which jumps a whole limb.
+    const bool new_window = window_pair.first != a || window_pair.second != b;
+    window_pair = {a, b};
+    for (int j = 0; j < joints; ++j) {
+      Eigen::Quaterniond qa = track_rotation(tracks[a], fa, j), qb = track_rotation(tracks[b], fb, j);
+      const std::size_t js = static_cast<std::size_t>(j);
+      if (new_window) {
+        if (qa.dot(qb) < 0.0) qb.coeffs() = -qb.coeffs();
+      } else {
+        if (qa.dot(previous_a[js]) < 0.0) qa.coeffs() = -qa.coeffs();
+        if (qb.dot(previous_b[js]) < 0.0) qb.coeffs() = -qb.coeffs();
+      }
+      previous_a[js] = qa;
+      previous_b[js] = qb;
+      set_track_rotation(out, f, j, slerp_along(qa, qb, w));
+    }
   }
   motion::Motion result = poses_to_motion(skeleton, out, dt);
 

@@ -61,7 +61,7 @@ struct PlanOptions {
   double intensity_weight = 0.3;    // per unit of quantile difference per beat interval
   double reuse_penalty = 0.6;       // per jump into recently used material
   int history_segments = 16;        // how far back reuse is checked, segments
-  int min_segment_beats = 2;        // shortest segment, music beat intervals, >= 1
+  int min_segment_beats = 1;        // shortest segment, music beat intervals, >= 1
   double hold_weight = 2.0;         // per second of missing source time at the music's ends
   std::uint64_t seed = 0;
   double seed_jitter = 0.05;        // relative jitter of transition costs, [0, 1)

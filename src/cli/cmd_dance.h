@@ -1,5 +1,5 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
-//                [--max-speed-change 0.25] [--skeleton FILE.bvh]`:
+//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3]`:
 // analyzes the music, annotates DIR (or refreshes DIR/index.json when missing or stale), plans, warps
 // and blends clips so motion beats land on the music's beats (sync/dance.h), writes the BVH and the plan
 // JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
@@ -22,6 +22,7 @@ struct DanceCliOptions {
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
   std::string skeleton;          // empty: the first usable clip's
+  double blend_window_s = 0.3;
   std::string report;            // optional HTML alignment report (sync/report.h), as `cadence report`
 };
 

@@ -98,8 +98,12 @@ TEST_CASE("pinning keeps a planted foot in place and carries the shift on", "[sy
   std::vector<std::vector<bool>> planted(5, std::vector<bool>{true});
   const motion::Motion pinned = pin_planted_feet(m, g, {toe}, 2, 6, planted);
   const motion::PointMatrix p = motion::forward_kinematics(pinned);
-  for (int f = 2; f <= 6; ++f) REQUIRE(p(f, 3 * toe + 2) == Approx(p(2, 3 * toe + 2)));
-  // After the window the shift stays: frame 7 moves on from frame 6 by the original step.
+  // The foot ends the window where it started it, and moves less inside it than without pinning.
+  REQUIRE(p(6, 3 * toe + 2) == Approx(p(2, 3 * toe + 2)));
+  for (int f = 3; f < 6; ++f) REQUIRE(std::abs(p(f, 3 * toe + 2) - p(2, 3 * toe + 2)) < 0.3 * (f - 2));
+  // The correction starts and ends with zero velocity: the root's steps next to the window ends are
+  // close to the unpinned step (smooth), and after the window the shift stays.
+  REQUIRE(p(3, 3 * toe + 2) - p(2, 3 * toe + 2) > 0.0);
   REQUIRE(p(7, 3 * toe + 2) - p(6, 3 * toe + 2) == Approx(0.3));
   // Before the window nothing changed.
   REQUIRE(pinned.channels(1, 2) == Approx(0.3));
