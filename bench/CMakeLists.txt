@@ -15,3 +15,8 @@ target_link_libraries(bench_motion PRIVATE cadence::motion cadence_warnings)
 add_executable(bench_annotate bench_annotate.cpp)
 target_compile_definitions(bench_annotate PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_annotate PRIVATE cadence::motion cadence_warnings)
+
+# Alignment report: metrics and page rendering on a 5-minute 120 fps dance (issue 6); the page's load
+# time in Chromium is measured by bench/report_load.sh.
+add_executable(bench_report bench_report.cpp)
+target_link_libraries(bench_report PRIVATE cadence::sync cadence_warnings)

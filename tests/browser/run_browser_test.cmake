@@ -69,6 +69,15 @@ function(check_page page)
   if(NOT moved)
     message(FATAL_ERROR "pressing play did not move the playhead (time ${time0} -> ${time1} s)")
   endif()
+  string(JSON span0 GET "${result}" span0_s)
+  string(JSON span1 GET "${result}" span1_s)
+  string(JSON zoomed_markers GET "${result}" music_beat_markers_zoomed)
+  if(NOT span1 LESS span0)
+    message(FATAL_ERROR "zooming in did not narrow the time axis (${span0} -> ${span1} s)")
+  endif()
+  if(NOT zoomed_markers EQUAL music_beats)
+    message(FATAL_ERROR "after zooming in the page shows ${zoomed_markers} music-beat markers, not ${music_beats}")
+  endif()
 
   execute_process(
     COMMAND "${CHROMIUM}" ${chromium_args} --window-size=1400,1000 --virtual-time-budget=3000
