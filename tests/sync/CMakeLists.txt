@@ -4,6 +4,7 @@ add_executable(tests_sync
   test_time_warp.cpp
   test_blend.cpp
   test_plan.cpp
+  test_dance.cpp
 )
 target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_sync)
