@@ -227,36 +227,68 @@ Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<do
   const std::vector<double>& source = envelope.low_values.empty() ? envelope.values : envelope.low_values;
   const std::size_t nb = beat_times_s.size();
   if (nb < 8 || source.empty()) return out;
-  // Bass onset strength at each beat: maximum within +-30 ms.
-  const long reach = std::max(1L, std::lround(0.03 * envelope.frames_per_s));
-  std::vector<double> strength(nb, 0.0);
-  for (std::size_t i = 0; i < nb; ++i) {
-    const long c = std::lround(beat_times_s[i] * envelope.frames_per_s);
-    for (long j = c - reach; j <= c + reach; ++j)
-      if (j >= 0 && j < static_cast<long>(source.size())) strength[i] = std::max(strength[i], source[static_cast<std::size_t>(j)]);
+  const double fps = envelope.frames_per_s;
+  const std::size_t frames = envelope.values.size();
+  auto frame_of = [&](double t) {
+    return static_cast<std::size_t>(std::clamp(std::lround(t * fps), 0L, static_cast<long>(frames)));
+  };
+  // Cue 1, bass onsets: bass onset strength at each beat (maximum within +-30 ms).
+  const long reach = std::max(1L, std::lround(0.03 * fps));
+  std::vector<double> bass(nb, 0.0);
+  for (std::size_t i = 0; i < nb; ++i) bass[i] = peak_near(source, fps, beat_times_s[i], reach);
+  // Cue 2, harmonic change: distance between the mean tonal band levels of the beat starting at beat i and
+  // of the beat before it (chords change at bar starts; Goto & Muraoka 1999 use the same cue).
+  std::vector<double> change(nb, 0.0);
+  const auto bands = static_cast<std::size_t>(std::max(envelope.tonal_band_count, 0));
+  if (bands > 0 && !envelope.tonal_levels.empty()) {
+    std::vector<std::vector<double>> mean(nb, std::vector<double>(bands, 0.0));
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::size_t f0 = frame_of(beat_times_s[i]);
+      const std::size_t f1 = i + 1 < nb ? frame_of(beat_times_s[i + 1]) : std::min(frames, f0 + (f0 - frame_of(beat_times_s[i - 1])));
+      for (std::size_t f = f0; f < f1 && f < frames; ++f)
+        for (std::size_t b = 0; b < bands; ++b) mean[i][b] += envelope.tonal_levels[f * bands + b];
+      if (f1 > f0)
+        for (double& v : mean[i]) v /= static_cast<double>(f1 - f0);
+    }
+    for (std::size_t i = 1; i < nb; ++i) {
+      double d = 0.0, norm = 0.0;
+      for (std::size_t b = 0; b < bands; ++b) {
+        d += std::abs(mean[i][b] - mean[i - 1][b]);
+        norm += mean[i][b] + mean[i - 1][b];
+      }
+      change[i] = norm > 0.0 ? d / norm : 0.0;
+    }
+    change[0] = change[1];
   }
-  double mean = 0.0;
-  for (double s : strength) mean += s;
-  mean /= static_cast<double>(nb);
-  if (!(mean > 1e-9)) return out;
+  auto mean_of = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double x : v) m += x;
+    return m / static_cast<double>(v.size());
+  };
+  const double bass_mean = mean_of(bass), change_mean = mean_of(change);
+  // Relative contrast of a cue on bar starts against the other beats (0 when the cue is absent).
+  auto contrast = [&](const std::vector<double>& cue, double cue_mean, int meter, int phase) {
+    if (!(cue_mean > 1e-12)) return 0.0;
+    double on = 0.0, off = 0.0;
+    int n_on = 0, n_off = 0;
+    for (std::size_t i = 0; i < nb; ++i) {
+      if ((i + static_cast<std::size_t>(meter - phase)) % static_cast<std::size_t>(meter) == 0) {
+        on += cue[i];
+        ++n_on;
+      } else {
+        off += cue[i];
+        ++n_off;
+      }
+    }
+    return (on / n_on - off / n_off) / cue_mean;
+  };
   double best = -std::numeric_limits<double>::infinity();
   for (int meter : {4, 3}) {
     if (nb < static_cast<std::size_t>(2 * meter)) continue;
     for (int phase = 0; phase < meter; ++phase) {
-      double on = 0.0, off = 0.0;
-      int n_on = 0, n_off = 0;
-      for (std::size_t i = 0; i < nb; ++i) {
-        if (static_cast<int>((i + static_cast<std::size_t>(meter) - static_cast<std::size_t>(phase)) % static_cast<std::size_t>(meter)) == 0) {
-          on += strength[i];
-          ++n_on;
-        } else {
-          off += strength[i];
-          ++n_off;
-        }
-      }
-      const double contrast = (on / n_on - off / n_off) / mean;
-      if (contrast > best) {
-        best = contrast;
+      const double score = contrast(bass, bass_mean, meter, phase) + contrast(change, change_mean, meter, phase);
+      if (score > best) {
+        best = score;
         out.beats_per_bar = meter;
         out.downbeat_times_s.clear();
         for (std::size_t i = static_cast<std::size_t>(phase); i < nb; i += static_cast<std::size_t>(meter))

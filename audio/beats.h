@@ -17,9 +17,10 @@
 // with the stronger bass-band onsets (bass notes and kick drums mark beats), and the tempo is halved.
 // Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
 //
-// Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the contrast of bass-band onset
-// strength (OnsetEnvelope::low_values, else values) on bar starts versus the other beats; reported only
-// when that contrast is clear (downbeat_confidence >= min_downbeat_confidence).
+// Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the summed relative contrast, on
+// bar starts versus the other beats, of two cues: bass-band onset strength (OnsetEnvelope::low_values,
+// else values) and harmonic change between consecutive beats (OnsetEnvelope::tonal_levels, if present);
+// reported only when that contrast is clear (downbeat_confidence >= min_downbeat_confidence).
 #pragma once
 
 #include <vector>

@@ -133,8 +133,14 @@ private:
 
 constexpr double kMaxAnalysisRateHz = 32000.0;
 
+// 8-bit quantization of the tonal band levels: 40 steps per decade (0.5 dB), up to 6.4 decades.
+constexpr double kTonalScale = 40.0;
+constexpr double kTonalMinHz = 60.0;
+constexpr double kTonalMaxHz = 2000.0;
+
 struct Band {
   int first_bin = 0;
+  double centre_hz = 0.0;
   std::vector<float> weights;  // triangular, area-normalized
   bool low = false;
 };
@@ -167,6 +173,7 @@ std::vector<Band> make_filterbank(const OnsetOptions& o, double rate_hz, int fft
     }
     for (float& w : band.weights) w = static_cast<float>(w / area);
     band.low = mid * bin_hz <= o.low_band_max_hz;
+    band.centre_hz = mid * bin_hz;
     bands.push_back(std::move(band));
   }
   return bands;
@@ -183,6 +190,12 @@ void validate_envelope(const OnsetEnvelope& envelope) {
     if (!(envelope.values[i] >= 0.0) || !std::isfinite(envelope.values[i]))
       throw ParameterError("onset envelope: values[" + std::to_string(i) + "]=" + std::to_string(envelope.values[i]) +
                            " must be finite and >= 0");
+  if (!envelope.tonal_levels.empty() &&
+      (envelope.tonal_band_count <= 0 ||
+       envelope.tonal_levels.size() != envelope.values.size() * static_cast<std::size_t>(envelope.tonal_band_count)))
+    throw ParameterError("onset envelope: tonal_levels has " + std::to_string(envelope.tonal_levels.size()) +
+                         " values, expected frames x tonal_band_count = " + std::to_string(envelope.values.size()) + " x " +
+                         std::to_string(envelope.tonal_band_count));
   if (!envelope.low_values.empty() && envelope.low_values.size() != envelope.values.size())
     throw ParameterError("onset envelope: low_values has " + std::to_string(envelope.low_values.size()) +
                          " frames, values has " + std::to_string(envelope.values.size()));
@@ -201,6 +214,8 @@ struct OnsetProcessor::Impl {
   std::vector<float> current;
   std::vector<double> flux;
   std::vector<double> low_flux;
+  std::size_t tonal_first = 0, tonal_count = 0;  // bands [tonal_first, tonal_first + tonal_count)
+  std::vector<std::uint8_t> tonal;
   bool finished = false;
 
   void on_frame(std::size_t index, std::span<const float> mags) {
@@ -227,6 +242,8 @@ struct OnsetProcessor::Impl {
     }
     flux.push_back(total);
     low_flux.push_back(low);
+    for (std::size_t b = tonal_first; b < tonal_first + tonal_count; ++b)
+      tonal.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(kTonalScale * current[b]), 0L, 255L)));
     // Store the maximum-filtered current frame as the reference for frame index + lag.
     const int half = options.max_filter_bands / 2;
     for (std::size_t b = 0; b < nb; ++b) {
@@ -251,6 +268,10 @@ OnsetProcessor::OnsetProcessor(double sample_rate_hz, const OnsetOptions& option
   m.bands = make_filterbank(options, m.rate_hz, m.fft_size);
   if (m.bands.empty()) throw ParameterError("onset: no filterbank band between min_hz and max_hz at this sample rate");
   m.current.assign(m.bands.size(), 0.0f);
+  for (std::size_t b = 0; b < m.bands.size(); ++b) {
+    if (m.bands[b].centre_hz < kTonalMinHz) m.tonal_first = b + 1;
+    if (m.bands[b].centre_hz <= kTonalMaxHz) m.tonal_count = b + 1 - m.tonal_first;
+  }
   m.history.assign(static_cast<std::size_t>(options.diff_frames), std::vector<float>(m.bands.size(), 0.0f));
   if (m.decimation > 1) m.decimator = std::make_unique<Decimator>(m.decimation);
   m.stft = std::make_unique<StftProcessor>(StftOptions{m.fft_size, m.hop},
@@ -292,6 +313,9 @@ OnsetEnvelope OnsetProcessor::finish() {
   normalize(m.low_flux);
   env.values = std::move(m.flux);
   env.low_values = std::move(m.low_flux);
+  env.tonal_band_count = static_cast<int>(m.tonal_count);
+  env.tonal_levels = std::move(m.tonal);
+  if (env.tonal_band_count == 0) env.tonal_levels.clear();
   return env;
 }
 

@@ -15,10 +15,13 @@
 //      filter over the reference frame suppresses vibrato);
 //   6. normalization: divided by the standard deviation over the file (values >= 0, dimensionless).
 // The same flux over the bands below low_band_max_hz is returned as low_values (bass/kick onsets), used to
-// find downbeats. Departure from the paper: 100 frames/s (the paper uses 200) is enough for beats.
+// find downbeats, and the log levels of the bands between 60 Hz and 2 kHz are kept per frame (quantized to
+// 8 bits) as tonal_levels, whose changes between beats reveal chord changes at bar starts.
+// Departure from the paper: 100 frames/s (the paper uses 200) is enough for beats.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
@@ -40,8 +43,11 @@ struct OnsetOptions {
 // An onset (novelty) envelope: values[i] belongs to time i / frames_per_s.
 struct OnsetEnvelope {
   double frames_per_s = 0.0;       // frames per second (> 0 for a valid envelope)
-  std::vector<double> values;      // onset strength per frame, >= 0, normalized (std 1 unless silent)
-  std::vector<double> low_values;  // same for the bass bands only; may be empty (e.g. user-supplied)
+  std::vector<double> values{};    // onset strength per frame, >= 0, normalized (std 1 unless silent)
+  std::vector<double> low_values{};  // same for the bass bands only; may be empty (e.g. user-supplied)
+  int tonal_band_count = 0;        // bands per frame in tonal_levels (0 = none)
+  std::vector<std::uint8_t> tonal_levels{};  // frames x tonal_band_count, row-major: round(40 * log10(1 +
+                                           // log_gain * m)) of the 60 Hz - 2 kHz bands; may be empty
   double time_s(std::size_t frame) const { return static_cast<double>(frame) / frames_per_s; }
 };
 
@@ -69,7 +75,8 @@ private:
 OnsetEnvelope onset_strength(std::span<const float> mono, double sample_rate_hz, const OnsetOptions& options = {});
 
 // Validates a user-supplied envelope: ParameterError if frames_per_s <= 0, values contain a negative or
-// non-finite number, or low_values is non-empty with a different length.
+// non-finite number, low_values is non-empty with a different length, or tonal_levels does not hold
+// values.size() x tonal_band_count entries.
 void validate_envelope(const OnsetEnvelope& envelope);
 
 }  // namespace cadence::audio

@@ -122,7 +122,7 @@ TEST_CASE("silence: tempo 0, no beats, no exception", "[audio][beats]") {
 }
 
 TEST_CASE("a precomputed envelope is accepted and bad options are rejected", "[audio][beats]") {
-  OnsetEnvelope env{50.0, std::vector<double>(1000, 0.0), {}};
+  OnsetEnvelope env{.frames_per_s = 50.0, .values = std::vector<double>(1000, 0.0)};
   for (std::size_t i = 10; i < env.values.size(); i += 25) env.values[i] = 1.0;  // 120 BPM at 50 frames/s
   const auto track = track_beats(env);
   CHECK(track.tempo_bpm == Approx(120.0).epsilon(0.02));

@@ -80,6 +80,27 @@ TEST_CASE("streaming in blocks equals one push", "[audio][onset]") {
   for (std::size_t i = 0; i < whole.values.size(); ++i) CHECK(blocks.values[i] == Approx(whole.values[i]).margin(1e-4));
 }
 
+TEST_CASE("tonal levels cover 60 Hz - 2 kHz per frame and follow a chord change", "[audio][onset]") {
+  std::vector<float> x(22050 * 2, 0.0f);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double t = static_cast<double>(i) / 22050.0;
+    const double f = t < 1.0 ? 261.6 : 392.0;  // C4, then G4
+    x[i] = static_cast<float>(0.3 * std::sin(2.0 * M_PI * f * t));
+  }
+  const OnsetEnvelope env = onset_strength(x, 22050.0);
+  REQUIRE(env.tonal_band_count > 20);
+  REQUIRE(env.tonal_levels.size() == env.values.size() * static_cast<std::size_t>(env.tonal_band_count));
+  const auto loudest_band = [&](double t) {
+    const auto f = static_cast<std::size_t>(t * env.frames_per_s) * static_cast<std::size_t>(env.tonal_band_count);
+    return std::max_element(env.tonal_levels.begin() + static_cast<long>(f),
+                            env.tonal_levels.begin() + static_cast<long>(f) + env.tonal_band_count) -
+           (env.tonal_levels.begin() + static_cast<long>(f));
+  };
+  // A fifth up is 7 semitones: 7 bands at 12 bands per octave (the bands there are one bin wide or more,
+  // so allow the bin grid's rounding).
+  CHECK(loudest_band(1.5) - loudest_band(0.5) >= 5);
+}
+
 TEST_CASE("silence gives an all-zero envelope", "[audio][onset]") {
   const std::vector<float> x(22050 * 2, 0.0f);
   const OnsetEnvelope env = onset_strength(x, 22050.0);
@@ -115,10 +136,12 @@ TEST_CASE("bad onset options and sample rates are rejected with their names", "[
 }
 
 TEST_CASE("validate_envelope names the bad field", "[audio][onset]") {
-  OnsetEnvelope env{0.0, {1.0}, {}};
+  OnsetEnvelope env{.frames_per_s = 0.0, .values = {1.0}};
   REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("frames_per_s=0"));
-  env = {100.0, {1.0, -2.0}, {}};
+  env = {.frames_per_s = 100.0, .values = {1.0, -2.0}};
   REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("values[1]"));
-  env = {100.0, {1.0, 2.0}, {1.0}};
+  env = {.frames_per_s = 100.0, .values = {1.0, 2.0}, .low_values = {1.0}};
   REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("low_values has 1 frames"));
+  env = {.frames_per_s = 100.0, .values = {1.0, 2.0}, .tonal_band_count = 3, .tonal_levels = {1, 2, 3}};
+  REQUIRE_THROWS_WITH(cadence::audio::validate_envelope(env), Catch::Contains("tonal_levels has 3 values, expected frames x tonal_band_count = 2 x 3"));
 }

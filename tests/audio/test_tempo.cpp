@@ -60,7 +60,7 @@ TEST_CASE("min/max BPM bound the estimate and a hint picks the metrical level", 
 }
 
 TEST_CASE("silence gives tempo 0 and no curve", "[audio][tempo]") {
-  const OnsetEnvelope env{100.0, std::vector<double>(2000, 0.0), {}};
+  const OnsetEnvelope env{.frames_per_s = 100.0, .values = std::vector<double>(2000, 0.0)};
   const auto t = estimate_tempo(env);
   CHECK(t.tempo_bpm == 0.0);
   CHECK(t.curve_bpm.empty());
@@ -81,7 +81,7 @@ TEST_CASE("tempo_from_beats reports the tempo that covers most of the music", "[
 }
 
 TEST_CASE("bad tempo options are rejected with their names", "[audio][tempo]") {
-  const OnsetEnvelope env{100.0, std::vector<double>(100, 1.0), {}};
+  const OnsetEnvelope env{.frames_per_s = 100.0, .values = std::vector<double>(100, 1.0)};
   TempoOptions o;
   o.min_bpm = 0.0;
   REQUIRE_THROWS_WITH(estimate_tempo(env, o), Catch::Contains("min_bpm=0"));
@@ -91,5 +91,5 @@ TEST_CASE("bad tempo options are rejected with their names", "[audio][tempo]") {
   o = {};
   o.tempo_hint_bpm = 500.0;
   REQUIRE_THROWS_WITH(estimate_tempo(env, o), Catch::Contains("tempo_hint_bpm=500"));
-  REQUIRE_THROWS_AS(estimate_tempo(OnsetEnvelope{-1.0, {}, {}}), cadence::ParameterError);
+  REQUIRE_THROWS_AS(estimate_tempo(OnsetEnvelope{.frames_per_s = -1.0}), cadence::ParameterError);
 }
