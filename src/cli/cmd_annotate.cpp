@@ -1,5 +1,6 @@
 #include "cli/cmd_annotate.h"
 
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -29,6 +30,10 @@ int run_annotate(const AnnotateCliOptions& options) {
   o.beats = beat_options(options.method, options.window_s, 0);
   o.jobs = options.jobs;
   const fs::path output = options.output.empty() ? fs::path(options.directory) / "index.json" : fs::path(options.output);
+  std::string extension = output.extension().string();
+  for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (extension == ".bvh")  // it could be one of the inputs
+    throw ParameterError("annotate: -o " + output.string() + " must not be a .bvh file");
 
   motion::MotionIndex previous;
   std::error_code ec;

@@ -47,4 +47,6 @@ cadence_cli_test(beats_bad_method 2 "error: beats: --method pca"
 cadence_cli_test(beats_missing_file 1 "error: [^\n]*no_such\\.bvh: cannot open" beats ${fixtures}/no_such.bvh)
 cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${CMAKE_CURRENT_BINARY_DIR}/examples_index.json --jobs 2)
+cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh must not be a \\.bvh file"
+  annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
 cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
