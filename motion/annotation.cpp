@@ -281,15 +281,14 @@ void save_index(const MotionIndex& index, const std::filesystem::path& path) {
 }
 
 ClipAnnotation annotate_text(const std::string& text, const std::string& name, const MotionBeatOptions& options) {
+  check_motion_beat_options(options);  // bad options are the caller's error, not the clip's
   ClipAnnotation clip;
   clip.content_hash = content_hash(text);
   try {
     const Motion motion = parse_bvh(text, name);
     clip = describe_clip(motion, detect_motion_beats(motion, options));
     clip.content_hash = content_hash(text);
-  } catch (const ParameterError&) {
-    throw;  // bad options are the caller's, not the clip's
-  } catch (const Error& e) {
+  } catch (const Error& e) {  // also ParameterError from the clip's data (e.g. FK overflowing to Inf)
     clip = ClipAnnotation{};
     clip.content_hash = content_hash(text);
     clip.error = e.what();

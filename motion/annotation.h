@@ -65,6 +65,7 @@ void save_index(const MotionIndex& index, const std::filesystem::path& path);
 
 // Annotates one clip already in memory (`text`, the file's bytes); read errors are the caller's.
 // Parse and beat errors are caught into ClipAnnotation::error; path/size/mtime are left to the caller.
+// Throws ParameterError only for bad options.
 ClipAnnotation annotate_text(const std::string& text, const std::string& name, const MotionBeatOptions& options);
 
 // The annotation of a clip already read and analysed (skeleton, frames, beats without the curve);
