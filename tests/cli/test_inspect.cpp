@@ -38,7 +38,7 @@ TEST_CASE("inspect without a file is a usage error", "[cli][inspect]") {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"inspect"}, std::vector<std::string>{"inspect", "a.bvh", "--nope"}}) {
     CLI::App app;
-    cli::add_inspect(app);
+    cli::add_inspect(app);  // the Command is dropped on purpose: the App must keep the options alive
     CHECK(test::parse_cli(app, args) == cli::kExitUsage);
   }
 }
