@@ -63,6 +63,7 @@ PoseTrack transform_track(const motion::Skeleton& skeleton, const PoseTrack& tra
 // C1 blend weight: 0 for u <= 0, 1 for u >= 1, smoothstep 3u^2 - 2u^3 between.
 double blend_weight(double u);
 
+
 // Frame-by-frame mix of two tracks of equal length: positions (1 - w) a + w b, rotations slerp(a, b, w);
 // weights has one value per frame in [0, 1].
 PoseTrack blend_tracks(const PoseTrack& a, const PoseTrack& b, const std::vector<double>& weights);

@@ -46,7 +46,8 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
                             reference_name + ")");
       continue;
     }
-    BeatClip clip{std::move(in.name), std::move(*retargeted), std::move(in.beat_times_s), std::move(in.energy_per_beat)};
+    BeatClip clip{std::move(in.name), repair_rotation_glitches(*retargeted), std::move(in.beat_times_s),
+                  std::move(in.energy_per_beat)};
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }

@@ -56,6 +56,54 @@ std::optional<motion::Motion> retarget_by_name(const motion::Motion& motion, con
   return out;
 }
 
+motion::Motion repair_rotation_glitches(const motion::Motion& motion, double max_speed_deg_s, double max_glitch_s,
+                                        int* out_repaired_frames) {
+  motion::Motion out = motion;
+  int repaired = 0;
+  const int frames = motion.frame_count();
+  const double max_step = degrees_to_radians(max_speed_deg_s) * motion.frame_time_s;
+  const int max_gap = std::max(1, static_cast<int>(std::lround(seconds_to_frames(max_glitch_s, motion.frame_time_s))));
+  for (int j = 0; j < motion.skeleton.joint_count(); ++j) {
+    const std::array<int, 3> columns = motion::rotation_columns(motion.skeleton, j);
+    if (columns[0] < 0 || columns[2] < 0) continue;
+    const motion::EulerOrder order = motion::joint_euler_order(motion.skeleton, j);
+    auto rotation = [&](int f) {
+      return motion::euler_to_quaternion(order, Eigen::Vector3d(motion.channels(f, columns[0]), motion.channels(f, columns[1]),
+                                                                motion.channels(f, columns[2])));
+    };
+    Eigen::Quaterniond previous = rotation(0);
+    for (int f = 1; f < frames; ++f) {
+      const Eigen::Quaterniond q = rotation(f);
+      if (previous.angularDistance(q) <= max_step) {
+        previous = q;
+        continue;
+      }
+      // A jump: find the first frame g that is back within reach of the last good frame f - 1.
+      int g = -1;
+      for (int k = f + 1; k < std::min(frames, f + max_gap + 1); ++k)
+        if (previous.angularDistance(rotation(k)) <= max_step * (k - f + 1)) {
+          g = k;
+          break;
+        }
+      if (g < 0) {
+        previous = q;  // a real fast turn, or a glitch that lasts: keep it
+        continue;
+      }
+      const Eigen::Quaterniond target = rotation(g);
+      for (int k = f; k < g; ++k) {
+        const Eigen::Quaterniond fixed = previous.slerp(static_cast<double>(k - f + 1) / (g - f + 1), target);
+        const Eigen::Vector3d angles = motion::quaternion_to_euler(order, fixed);
+        for (int c = 0; c < 3; ++c) out.channels(k, columns[static_cast<std::size_t>(c)]) = angles[c];
+        ++repaired;
+      }
+      previous = target;
+      f = g;
+    }
+  }
+  if (out_repaired_frames != nullptr) *out_repaired_frames = repaired;
+  return out;
+}
+
 namespace {
 
 // Root ground position and heading rotation of one frame (from the channel row).

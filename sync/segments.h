@@ -39,6 +39,14 @@ bool same_joint_names(const motion::Skeleton& a, const motion::Skeleton& b);
 // the joint names differ. Frame time and frame count are kept.
 std::optional<motion::Motion> retarget_by_name(const motion::Motion& motion, const motion::Skeleton& target);
 
+// Repairs rotation glitches of a clip (CMU toe and finger joints flip between two poses for a few
+// frames): where a joint turns faster than max_speed_deg_s between two frames, the frames up to the
+// first one back within reach of the last good frame (at most max_glitch_s later) are replaced by the
+// slerp between the good frames; otherwise the jump is kept (a real fast turn). Returns the repaired
+// clip and, in out_repaired_frames when not null, how many joint-frames were replaced.
+motion::Motion repair_rotation_glitches(const motion::Motion& motion, double max_speed_deg_s = 2000.0,
+                                        double max_glitch_s = 0.15, int* out_repaired_frames = nullptr);
+
 struct FeatureOptions {
   double velocity_time_s = 0.1;  // weight of velocities: a velocity counts as the displacement it makes
                                  // in this time, s, > 0

@@ -5,6 +5,7 @@ add_executable(tests_sync
   test_blend.cpp
   test_plan.cpp
   test_dance.cpp
+  test_dance_data.cpp
 )
 target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_sync)
