@@ -15,7 +15,7 @@ target_compile_features(cadence_audio PUBLIC cxx_std_20)
 target_link_libraries(cadence_audio
   PUBLIC cadence::core Eigen3::Eigen
   PRIVATE PkgConfig::SNDFILE kissfft::kissfft-float cadence_warnings)
-set_target_properties(cadence_audio PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(cadence_audio PROPERTIES EXPORT_NAME audio POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_audio EXPORT cadenceTargets)
 install(FILES audio_file.h stft.h onset.h tempo.h beats.h analyze.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/audio)
