@@ -27,6 +27,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("music", options.music, "music file (WAV, FLAC, Ogg, ...)")->required();
   sub.add_option("--db", options.database, "motion database directory (*.bvh, annotated into DIR/index.json)")->required();
   sub.add_option("-o,--output", options.output, "output BVH")->required();
+  sub.add_option("--index", options.index, "annotation index of DIR (default DIR/index.json), refreshed when stale");
   sub.add_option("--plan", options.plan, "plan JSON (default: OUT with extension .plan.json)");
   sub.add_option("--fps", options.fps, "output frame rate (default: the first usable clip's)")->check(CLI::PositiveNumber);
   sub.add_option("--seed", options.seed, "seed for the planner's tie-breaking jitter")->capture_default_str();
@@ -41,8 +42,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
 namespace {
 
 // DIR/index.json, annotated again where clips are new or changed (motion/annotation.h re-uses the rest).
-motion::MotionIndex refresh_index(const fs::path& directory) {
-  const fs::path index_path = directory / "index.json";
+motion::MotionIndex refresh_index(const fs::path& directory, const fs::path& index_path) {
   motion::MotionIndex previous;
   motion::AnnotateOptions options;
   std::error_code ec;
@@ -88,7 +88,9 @@ int run_dance(const DanceCliOptions& options) {
                 " beats detected; a dance needs at least 2");
   sync::MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
 
-  const motion::MotionIndex index = refresh_index(database);
+  const fs::path index_path = options.index.empty() ? database / "index.json" : fs::path(options.index);
+  refuse_same_file(index_path, music_path);
+  const motion::MotionIndex index = refresh_index(database, index_path);
   for (const motion::ClipAnnotation& clip : index.clips) refuse_same_file(output, database / clip.path);
   std::optional<motion::Motion> skeleton_source;
   if (!options.skeleton.empty()) skeleton_source = motion::read_bvh(options.skeleton);

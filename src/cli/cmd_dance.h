@@ -1,6 +1,7 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
-//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3]`:
-// analyzes the music, annotates DIR (or refreshes DIR/index.json when missing or stale), plans, warps
+//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--index FILE]`:
+// analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
+// stale), plans, warps
 // and blends clips so motion beats land on the music's beats (sync/dance.h), writes the BVH and the plan
 // JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
 // (sync/alignment.h) and prints a summary. Deterministic for a given seed.
@@ -16,6 +17,7 @@ namespace cadence::cli {
 struct DanceCliOptions {
   std::string music;
   std::string database;
+  std::string index;             // empty: DIR/index.json
   std::string output;
   std::string plan;              // empty: OUT with extension .plan.json
   double fps = 0.0;              // 0: the database's

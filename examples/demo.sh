@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The README's main command (via scripts/setup.sh demo): make the bundled example database dance to the
+# bundled example music. Usage: bash examples/demo.sh [path/to/cadence]
+# Writes out/dance.bvh (open it in Blender: File > Import > Motion Capture (.bvh)), out/dance.plan.json
+# and the database's annotation index out/index.json; prints the summary and the alignment check.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+cadence="${1:-$here/../build/cadence}"
+[[ -x "$cadence" ]] || cadence="$here/../build/src/cli/cadence"
+[[ -x "$cadence" ]] || { echo "demo: cadence binary not found (pass its path)" >&2; exit 1; }
+mkdir -p out
+"$cadence" dance "$here/music/dev_hiphop_90.wav" --db "$here/db" --index out/index.json \
+  -o out/dance.bvh --plan out/dance.plan.json --seed 1
