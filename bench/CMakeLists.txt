@@ -20,3 +20,8 @@ target_link_libraries(bench_annotate PRIVATE cadence::motion cadence_warnings)
 # time in Chromium is measured by bench/report_load.sh.
 add_executable(bench_report bench_report.cpp)
 target_link_libraries(bench_report PRIVATE cadence::sync cadence_warnings)
+
+# Dance synthesis end to end: a 3-minute song against a 40-clip database, and growth (issue 5).
+add_executable(bench_dance bench_dance.cpp)
+target_compile_definitions(bench_dance PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_dance PRIVATE cadence::sync cadence::audio cadence::motion cadence_warnings)
