@@ -83,6 +83,19 @@ struct CostModel {
     return cost;
   }
 
+  double ratio(int s, int j, int q, int span) const {
+    return (graph.time_s[static_cast<std::size_t>(s + q)] - graph.time_s[static_cast<std::size_t>(s)]) /
+           (music.beat_times_s[static_cast<std::size_t>(j + span)] - music.beat_times_s[static_cast<std::size_t>(j)]);
+  }
+
+  // Consecutive speeds a and b admit a common knot slope within [d - r, d + r], r = min(hi - d, d - lo),
+  // for both (see time_warp.h); a is NaN at a segment start.
+  bool compatible(double a, double b) const {
+    if (!std::isfinite(a)) return true;
+    const double ra = std::max(0.0, std::min(hi - a, a - lo)), rb = std::max(0.0, std::min(hi - b, b - lo));
+    return std::max(a - ra, b - rb) <= std::min(a + ra, b + rb) + 1e-12;
+  }
+
   double start(int s) const {
     const double needed = music.beat_times_s.front() * lo;
     return options.hold_weight * std::max(0.0, needed - graph.time_s[static_cast<std::size_t>(s)]);
@@ -197,6 +210,12 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
   // Rolling arrival costs for beats j, j + 1, j + 2 (the 1:2 step reaches two beats ahead).
   std::vector<std::vector<double>> D(3, std::vector<double>(S, kInf));
   std::vector<std::vector<int>> D_node(3, std::vector<int>(S, -1));
+  // Speed of the step that reached each state (NaN at a segment start): consecutive steps of a segment
+  // must leave the time map a slope that keeps both pieces inside the band (time_warp.h), so the
+  // warp's instantaneous speed never leaves it either.
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::vector<double>> D_ratio(3, std::vector<double>(S, kNaN));
+  std::vector<double> E_ratio(S);
   std::vector<double> E(S);
   std::vector<int> E_node(S), E_parent(S);
   std::vector<int> d_pred(static_cast<std::size_t>(beats) * S, -1);   // (state << 2) | step code
@@ -223,6 +242,7 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
     if (!any && j > last_reached + 1) break;
     E = Dj;
     E_node = Nj;
+    E_ratio = D_ratio[static_cast<std::size_t>(j % 3)];
     std::fill(E_parent.begin(), E_parent.end(), -1);
     // Jumps at beat j (not at the last beat: a segment needs two knots).
     if (j + 1 < beats) {
@@ -271,6 +291,7 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
         if (s < 0) continue;
         e_from[static_cast<std::size_t>(j) * S + static_cast<std::size_t>(t)] = s;
         E_node[static_cast<std::size_t>(t)] = static_cast<int>(nodes.size());
+        E_ratio[static_cast<std::size_t>(t)] = kNaN;
         nodes.push_back({graph.clip[static_cast<std::size_t>(t)], graph.beat[static_cast<std::size_t>(t)], j,
                          Nj[static_cast<std::size_t>(s)], graph.beat[static_cast<std::size_t>(s)]});
       }
@@ -278,6 +299,7 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
     if (j + 1 == beats) break;
     // Clear the row that beat j + 2 will use (it last held beat j - 1).
     std::fill(D[static_cast<std::size_t>((j + 2) % 3)].begin(), D[static_cast<std::size_t>((j + 2) % 3)].end(), kInf);
+    std::fill(D_ratio[static_cast<std::size_t>((j + 2) % 3)].begin(), D_ratio[static_cast<std::size_t>((j + 2) % 3)].end(), kNaN);
     struct Move {
       int q, span, code;
     };
@@ -290,10 +312,13 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
         if (m.code == 3 && !options.allow_half) continue;
         const double c = model.step(s, j, m.q, m.span);
         if (!std::isfinite(c)) continue;
+        const double r = model.ratio(s, j, m.q, m.span);
+        if (!model.compatible(E_ratio[static_cast<std::size_t>(s)], r)) continue;
         const std::size_t row = static_cast<std::size_t>((j + m.span) % 3);
         const std::size_t t = static_cast<std::size_t>(s + m.q);
         if (base + c < D[row][t]) {
           D[row][t] = base + c;
+          D_ratio[row][t] = r;
           D_node[row][t] = E_node[static_cast<std::size_t>(s)];
           d_pred[static_cast<std::size_t>(j + m.span) * S + t] = (s << 2) | m.code;
         }

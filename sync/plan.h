@@ -15,7 +15,9 @@
 //   transition  transition_weight * cost of every jump (+ jump_penalty, which favours longer segments);
 //   speed       speed_weight * |log r| per music beat interval, r = source interval / music interval (the
 //               playback speed); r must lie in [1 / (1 + max_speed_change), 1 + max_speed_change], never
-//               outside (default [0.8, 1.25]);
+//               outside (default [0.8, 1.25]); consecutive steps of a segment must also admit a
+//               common slope of the time map that keeps both pieces in the band, so the warp's
+//               instantaneous speed stays inside it too (time_warp.h);
 //   rhythm      skipped_beat_penalty per music beat a 1:2 step leaves without a motion beat, and
 //               extra_beat_penalty per motion beat a 2:1 step puts between music beats;
 //   intensity   intensity_weight * |q_music - q_motion| per music beat interval: quantiles (ranks in
