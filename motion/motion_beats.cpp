@@ -166,7 +166,10 @@ MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
   const MatrixXd zt = z.transpose();  // r x frames: one frame contiguous
   MatrixXd curves = MatrixXd::Zero(n, k);
   VectorXd s1 = VectorXd::Zero(r), mean(r), step(r);
-  MatrixXd s2 = MatrixXd::Zero(r, r);  // lower triangle: sum of z z^T over the window
+  // Sum of z z^T over the window, both triangles kept: the per-frame rank-1 updates and the
+  // product with the k tracked vectors are then plain coefficient loops (r <= ~30), without the
+  // blocked symmetric-product machinery, whose set-up cost dominates at this size.
+  MatrixXd s2 = MatrixXd::Zero(r, r);
   MatrixXd v(r, k), v_prev(r, k), w(r, k);
   Eigen::RowVectorXd mean_dot(k);
   int lo = 0, hi = -1;
@@ -175,18 +178,18 @@ MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
     while (hi < new_hi) {
       ++hi;
       s1 += zt.col(hi);
-      s2.selfadjointView<Eigen::Lower>().rankUpdate(zt.col(hi), 1.0);
+      s2.noalias() += zt.col(hi) * zt.col(hi).transpose();
     }
     while (lo < new_lo) {
       s1 -= zt.col(lo);
-      s2.selfadjointView<Eigen::Lower>().rankUpdate(zt.col(lo), -1.0);
+      s2.noalias() -= zt.col(lo) * zt.col(lo).transpose();
       ++lo;
     }
     const double count = hi - lo + 1;
     mean = s1 / count;
     if (t == 0) {
       MatrixXd cov = s2 / count - mean * mean.transpose();
-      Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);  // reads the lower triangle
+      Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);
       for (int j = 0; j < k; ++j) v.col(j) = es.eigenvectors().col(r - 1 - j);
       v_prev = v;
       continue;
@@ -194,7 +197,9 @@ MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
     v_prev = v;
     for (int it = 0; it < kTrackingIterations; ++it) {
       // Window covariance times v without forming it: (S2 / n - mean mean^T) v.
-      w.noalias() = s2.selfadjointView<Eigen::Lower>() * v;
+      // S2 is symmetric, so (S2 v)_ij = S2.col(i) . v.col(j): contiguous, vectorized dot products.
+      for (int j = 0; j < k; ++j)
+        for (int i = 0; i < r; ++i) w(i, j) = s2.col(i).dot(v.col(j));
       mean_dot.noalias() = mean.transpose() * v;
       v.noalias() = w / count - mean * mean_dot;
       orthonormalize(v, v_prev);
@@ -461,27 +466,31 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
   ComponentResult chosen;
   if (n >= 3 && dims > 0) {
     const Eigen::RowVectorXd mean = points.colwise().mean();
-    const MatrixXd centred = points.rowwise() - mean;
-    const double scale = std::sqrt(centred.squaredNorm() / n) + std::sqrt(mean.squaredNorm());
+    // Mean-removed points in single precision (see the reduced basis below); no double copy.
+    const Eigen::MatrixXf centred_f = (points.rowwise() - mean).cast<float>();
+    const double scale = std::sqrt(centred_f.cast<double>().squaredNorm() / n) + std::sqrt(mean.squaredNorm());
 
     if (o.method == BeatMethod::velocity) {
       chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS, o,
                              scale, /*minima_only=*/true);
     } else {
-      // Reduced basis: the clip's principal directions holding kKeptVariance of its variance.
-      MatrixXd cov = MatrixXd::Zero(dims, dims);
-      cov.selfadjointView<Eigen::Lower>().rankUpdate(centred.transpose(), 1.0 / n);
-      Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);
-      const VectorXd& eig = es.eigenvalues();  // ascending
+      // Reduced basis: the clip's principal directions holding kKeptVariance of its variance. The
+      // D x D covariance, its eigen-decomposition and the projection run in single precision (the
+      // clip's mean is removed first, so float keeps ~7 significant digits of the motion itself; the
+      // basis only has to span the motion, and the per-frame tracking runs in double on its output).
+      Eigen::MatrixXf cov = Eigen::MatrixXf::Zero(dims, dims);
+      cov.selfadjointView<Eigen::Lower>().rankUpdate(centred_f.transpose(), 1.0f / static_cast<float>(n));
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> es(cov);
+      const VectorXd eig = es.eigenvalues().cast<double>();  // ascending
       const double total = std::max(eig.sum(), 0.0);
       const int k_max = o.component > 0 ? o.component : o.max_component;
       const int k = std::min(k_max, dims);
       int r = 0;
       double kept = 0.0;
       while (r < dims && (kept < kKeptVariance * total || r < k)) kept += std::max(eig[dims - 1 - r++], 0.0);
-      MatrixXd basis(dims, r);
+      Eigen::MatrixXf basis(dims, r);
       for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
-      const MatrixXd z = centred * basis;
+      const MatrixXd z = (centred_f * basis).cast<double>();
       MatrixXd curves;
       if (o.method == BeatMethod::global_pca) {
         curves = z.leftCols(k);
