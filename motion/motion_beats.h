@@ -26,7 +26,9 @@
 //     the whole clip this is exactly global PCA. The local PCs are tracked by orthogonal iteration
 //     warm-started from the previous frame (two steps per frame) on a running covariance; the PCA runs in
 //     the subspace of the clip's global principal directions holding 99.9 % of the variance (exact up to
-//     that remainder; 10-28 dimensions instead of 66-159 on the shared clips).
+//     that remainder; 10-28 dimensions instead of 66-159 on the shared clips). That basis (covariance,
+//     eigen-decomposition, projection) is computed in single precision after removing the clip's mean;
+//     the tracking runs in double.
 //  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed, `smoothing_s`),
 //     kept when the curve swings back by at least `hysteresis` times its detrended standard deviation
 //     (so sensor noise does not create beats; the curve std after removing a 2 s moving average, so a

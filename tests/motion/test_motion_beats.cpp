@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 
@@ -314,4 +315,29 @@ TEST_CASE("energy per beat is the mean kinetic energy between beats", "[motion][
   CHECK(ea > 0.0);
   // Kinetic energy ~ amplitude^2 for the swing part (the foot lift does not scale).
   CHECK(eb / ea == Approx(4.0).epsilon(0.15));
+}
+
+TEST_CASE("global PCA curve matches a double-precision PCA (the single-precision basis is exact enough)",
+          "[motion][beats]") {
+  SwingClip c;
+  c.fps = 120;
+  c.noise = 0.002;
+  PointMatrix p = swing_points(c);
+  // Far from the origin, as file units often are: the mean is removed before the single-precision part.
+  p.array() += 250.0;
+  MotionBeatOptions o;
+  o.method = BeatMethod::global_pca;
+  o.component = 1;
+  const MotionBeats b = detect_motion_beats_from_points(p, 1.0 / c.fps, o);
+  // Reference in double: PC1 coordinates of the centred points.
+  const Eigen::MatrixXd centred = p.rowwise() - p.colwise().mean();
+  const Eigen::MatrixXd cov = centred.transpose() * centred / static_cast<double>(p.rows());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(cov);
+  const Eigen::VectorXd reference = centred * es.eigenvectors().col(cov.cols() - 1);
+  REQUIRE(b.curve.size() == reference.size());
+  const double sign = b.curve.dot(reference) < 0.0 ? -1.0 : 1.0;
+  const double error = (sign * b.curve - reference).cwiseAbs().maxCoeff();
+  const double range = reference.maxCoeff() - reference.minCoeff();
+  REQUIRE(range > 0.0);
+  CHECK(error <= 1e-4 * range);
 }
