@@ -58,12 +58,12 @@ double brute_force_minimum(const BeatGraph& g, const MusicBeats& music, const Pl
     const int moves[3][2] = {{1, 1}, {2, 1}, {1, 2}};
     for (const auto& m : moves) {
       if (s + m[0] >= end || j + m[1] >= beats) continue;
-      PlanSegment& seg = plan.segments.back();
-      seg.music_beats.push_back(j + m[1]);
-      seg.source_beats.push_back(g.beat[static_cast<std::size_t>(s + m[0])]);
+      plan.segments.back().music_beats.push_back(j + m[1]);
+      plan.segments.back().source_beats.push_back(g.beat[static_cast<std::size_t>(s + m[0])]);
       visit(j + m[1], s + m[0], false);
-      seg.music_beats.pop_back();
-      seg.source_beats.pop_back();
+      // The recursion may have grown plan.segments (and moved it): take the segment again.
+      plan.segments.back().music_beats.pop_back();
+      plan.segments.back().source_beats.pop_back();
     }
     if (just_jumped || plan.segments.back().music_beats.size() < 2) return;
     for (const BeatGraph::Jump& jump : g.jumps[static_cast<std::size_t>(s)]) {
