@@ -26,7 +26,8 @@ struct Outcome {
 };
 
 // Copies the clips matching `suffix` from `from` into a scratch database, annotates it, dances.
-Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& music_path, const test::TempDir& dir) {
+Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& music_path, const test::TempDir& dir,
+              const motion::Skeleton* skeleton = nullptr) {
   const fs::path db = dir / "db";
   fs::create_directories(db);
   for (const auto& entry : fs::directory_iterator(from)) {
@@ -39,7 +40,7 @@ Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& m
   const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
   Outcome out;
   out.music_duration_s = analysis.duration_s;
-  out.result = synthesize_dance(load_clip_database(db, annotated.index), music);
+  out.result = synthesize_dance(load_clip_database(db, annotated.index, skeleton), music);
   motion::write_bvh(out.result.motion, dir / "dance.bvh");
   const motion::Motion written = motion::read_bvh(dir / "dance.bvh");
   out.frames_read = written.frame_count();
@@ -83,14 +84,15 @@ TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sy
   }
 }
 
-// The bundled demo: only 02_01 (walk) and 05_06 (modern dance) share the first usable clip's rig, 7
-// motion beats between them, so the dance alternates short pieces of the two; the share of beats
-// re-detected falls short of the 0.6 target there (documented in docs/dance-synthesis.md).
-TEST_CASE("dance on the bundled example database and music", "[sync][dance][example][!mayfail]") {
+// The bundled demo as examples/demo.sh runs it: the salsa clip's rig (cmu_60_01, --skeleton), so the
+// other three clips (another rig) are skipped with warnings.
+TEST_CASE("dance on the bundled example database and music meets the alignment targets", "[sync][dance][example]") {
   test::TempDir dir;
-  const Outcome o = dance(test::source_dir() / "examples" / "db", ".bvh",
-                          test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir);
+  const fs::path db = test::source_dir() / "examples" / "db";
+  const motion::Motion salsa = motion::read_bvh(db / "cmu_60_01.bvh");
+  const Outcome o = dance(db, ".bvh", test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir,
+                          &salsa.skeleton);
   WARN("bundled example: " << alignment_summary(o.check));
-  REQUIRE(o.result.database.warnings.size() == 2);  // 131_01 and cmu_60_01: other rigs
+  REQUIRE(o.result.database.warnings.size() == 3);  // 02_01, 05_06, 131_01: other rigs
   require_targets(o);
 }
