@@ -81,7 +81,7 @@ Command add_analyze(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "analyze", "Analyze a music file: tempo, beats, downbeats, onset envelope (JSON with --json)");
   setup_analyze(*sub, *options);
-  return {sub, [options] { return run_analyze(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_analyze(o); });
 }
 
 }  // namespace cadence::cli

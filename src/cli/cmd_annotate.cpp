@@ -69,7 +69,7 @@ Command add_annotate(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "annotate", "Annotate every *.bvh below DIR with its motion beats into a JSON index (incremental, parallel)");
   setup_annotate(*sub, *options);
-  return {sub, [options] { return run_annotate(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_annotate(o); });
 }
 
 }  // namespace cadence::cli

@@ -100,7 +100,7 @@ Command add_beats(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "beats", "Motion beats of a BVH clip by Short-Term PCA: tempo, beat frames and times, confidence");
   setup_beats(*sub, *options);
-  return {sub, [options] { return run_beats(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_beats(o); });
 }
 
 }  // namespace cadence::cli

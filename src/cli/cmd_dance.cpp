@@ -154,7 +154,7 @@ Command add_dance(CLI::App& app) {
   auto options = std::make_shared<DanceCliOptions>();
   CLI::App* sub = app.add_subcommand("dance", "Synthesize a BVH dance whose motion beats land on the music's beats");
   setup_dance(*sub, *options);
-  return {sub, [options] { return run_dance(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_dance(o); });
 }
 
 }  // namespace cadence::cli

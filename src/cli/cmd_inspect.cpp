@@ -171,10 +171,7 @@ Command add_inspect(CLI::App& app) {
       "inspect", "Summarize a BVH clip: joint tree, channels and rotation orders, frames, frame time, fps, "
                  "duration, character height, up axis");
   setup_inspect(*sub, *options);
-  // CLI11 writes into *options while parsing: let the subcommand itself share ownership, so the options
-  // live as long as the App even if the returned Command is dropped.
-  sub->preparse_callback([options](std::size_t) {});
-  return {sub, [options] { return run_inspect(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_inspect(o); });
 }
 
 }  // namespace cadence::cli

@@ -87,7 +87,7 @@ Command add_report(CLI::App& app) {
       "report", "Write a self-contained HTML alignment preview: timelines, a stick figure playing with the "
                 "music, and beat-alignment metrics (also as JSON with --json)");
   setup_report(*sub, *options);
-  return {sub, [options] { return run_report(*options); }};
+  return make_command(sub, options, [](const auto& o) { return run_report(o); });
 }
 
 }  // namespace cadence::cli

@@ -5,10 +5,9 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 
-namespace CLI {
-class App;
-}
+#include <CLI/CLI.hpp>
 
 namespace cadence::cli {
 
@@ -21,5 +20,14 @@ struct Command {
   CLI::App* app = nullptr;       // the subcommand, owned by the parent App
   std::function<int()> run;      // runs it with the parsed options; returns the exit code
 };
+
+// The Command for subcommand `sub`, whose options CLI11 writes into while parsing. The subcommand itself
+// shares ownership of the options, so they live as long as the parser even where the returned Command is
+// dropped (a use-after-free otherwise, found by ASan in tests_cli).
+template <class Options, class Run>
+Command make_command(CLI::App* sub, std::shared_ptr<Options> options, Run run) {
+  sub->preparse_callback([options](std::size_t) {});
+  return {sub, [options, run] { return run(*options); }};
+}
 
 }  // namespace cadence::cli
