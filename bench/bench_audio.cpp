@@ -23,10 +23,14 @@
 
 #include "audio/analyze.h"
 #include "audio/audio_file.h"
+#include "bench_timing.h"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using cadence::bench::median;
+const auto cpu_seconds = cadence::bench::process_cpu_seconds;
 
 constexpr double kRate = 44100.0;
 constexpr double kTempoBpm = 123.0;
@@ -59,19 +63,8 @@ std::vector<float> synth_music(double duration_s) {
   return x;
 }
 
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
 // Peak RSS (MB) of `self --measure-memory file`, run as a fresh process.

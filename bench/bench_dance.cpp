@@ -17,20 +17,15 @@
 #include "motion/annotation.h"
 #include "motion/bvh.h"
 #include "sync/dance.h"
+#include "bench_timing.h"
 
 using namespace cadence;
 namespace fs = std::filesystem;
 
 namespace {
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using cadence::bench::median;
+const auto now_s = cadence::bench::wall_seconds;
 
 struct Timing {
   double analyze_s, load_s, synthesize_s, write_s, total_s;

@@ -15,38 +15,14 @@
 
 #include "motion/bvh.h"
 #include "motion/fk.h"
+#include "bench_timing.h"
 
 namespace {
 
+using cadence::bench::median_seconds;
+using cadence::bench::slurp;
+
 namespace fs = std::filesystem;
-
-// CPU time of this thread: the machine is shared, and the targets are per core, so the time the
-// scheduler gives to other processes must not count. (Waiting for the disk in write_bvh's fsync is
-// therefore not counted either.)
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-template <class F>
-double median_seconds(int repeats, F&& run) {
-  std::vector<double> times;
-  for (int r = 0; r < repeats; ++r) {
-    const double start = thread_cpu_seconds();
-    run();
-    times.push_back(thread_cpu_seconds() - start);
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
-}
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Keeps the optimizer from discarding a result.
 volatile double g_sink = 0.0;

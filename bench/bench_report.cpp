@@ -15,26 +15,11 @@
 #include <vector>
 
 #include "sync/report.h"
+#include "bench_timing.h"
 
 namespace {
 
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-template <class F>
-double median_seconds(int repeats, F&& run) {
-  std::vector<double> times;
-  for (int r = 0; r < repeats; ++r) {
-    const double start = thread_cpu_seconds();
-    run();
-    times.push_back(thread_cpu_seconds() - start);
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
-}
+using cadence::bench::median_seconds;
 
 volatile std::size_t g_sink = 0;
 
