@@ -41,7 +41,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   // Round trip. Values beyond 1e12 may overflow when converted to degrees and back; skip those.
-  if (motion.skeleton.joint_count() == 0 || motion.channels.cwiseAbs().maxCoeff() > 1e12) return 0;
+  // (maxCoeff of an empty matrix is undefined: a clip with no frames or channels has nothing to overflow.)
+  if (motion.skeleton.joint_count() == 0 ||
+      (motion.channels.size() > 0 && motion.channels.cwiseAbs().maxCoeff() > 1e12))
+    return 0;
   std::string written;
   try {
     written = format_bvh(motion);

@@ -242,6 +242,9 @@ Skeleton parse_hierarchy(Scanner& in) {
       while (!name.empty() && is_blank(name.back())) name.remove_suffix(1);
     }
     if (name.empty()) in.fail("expected a joint name after " + std::string(keyword) + ", found end of line");
+    // A brace inside a name could not be written back unambiguously (found by fuzz_bvh).
+    if (name.find_first_of("{}") != std::string_view::npos)
+      in.fail("expected a joint name without braces after " + std::string(keyword) + ", found " + quote(name));
     std::string joint_name(name);
     if (const auto it = name_lines.find(joint_name); it != name_lines.end())
       in.fail("duplicate joint name " + quote(joint_name) + " (first defined on line " +

@@ -109,6 +109,7 @@ TEST_CASE("parse errors name file:line, what was expected and what was found", "
       {"bad_channel.bvh", "bad_channel.bvh:9: expected a channel name"},
       {"bad_channel_count.bvh", "bad_channel_count.bvh:9: CHANNELS declares 4 channels, found 3 channel names"},
       {"bad_duplicate.bvh", "bad_duplicate.bvh:6: duplicate joint name 'Hips' (first defined on line 2)"},
+      {"bad_brace_in_name.bvh", "bad_brace_in_name.bvh:2: expected a joint name without braces after ROOT, found 'Base{'"},
       {"bad_offset.bvh", "bad_offset.bvh:8: expected an OFFSET number, found 'x'"},
       {"bad_frames_count.bvh", "bad_frames_count.bvh:17: expected a frame count after Frames: (a non-negative integer), found 'many'"},
       {"bad_keyword.bvh", "bad_keyword.bvh:10: expected Site after End, found 'Sight'"},
