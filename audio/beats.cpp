@@ -107,6 +107,18 @@ int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_
   return bass[1] > bass[0] ? 1 : 0;
 }
 
+// The tempo by regression over the final beat times, and the downbeats when asked for and confident.
+void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOptions& options) {
+  track.tempo_bpm = tempo_from_beats(track.beat_times_s);
+  if (!options.downbeats) return;
+  const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
+  if (d.confidence >= options.min_downbeat_confidence) {
+    track.downbeat_times_s = d.downbeat_times_s;
+    track.beats_per_bar = d.beats_per_bar;
+  }
+  track.downbeat_confidence = d.confidence;
+}
+
 }  // namespace
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
@@ -126,15 +138,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options)
     up.beat_times_s.push_back(track.beat_times_s[i]);
     up.beat_strength.push_back(track.beat_strength[i]);
   }
-  up.tempo_bpm = tempo_from_beats(up.beat_times_s);
-  if (options.downbeats) {
-    const Downbeats d = estimate_downbeats(envelope, up.beat_times_s);
-    if (d.confidence >= options.min_downbeat_confidence) {
-      up.downbeat_times_s = d.downbeat_times_s;
-      up.beats_per_bar = d.beats_per_bar;
-    }
-    up.downbeat_confidence = d.confidence;
-  }
+  finish_track(up, envelope, options);
   return up;
 }
 
@@ -209,15 +213,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
     track.beat_strength.push_back(o[f]);
   }
   track.beat_times_s = std::move(times);
-  track.tempo_bpm = tempo_from_beats(track.beat_times_s);
-  if (options.downbeats) {
-    const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
-    if (d.confidence >= options.min_downbeat_confidence) {
-      track.downbeat_times_s = d.downbeat_times_s;
-      track.beats_per_bar = d.beats_per_bar;
-    }
-    track.downbeat_confidence = d.confidence;
-  }
+  finish_track(track, envelope, options);
   return track;
 }
 
