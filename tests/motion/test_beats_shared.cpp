@@ -15,6 +15,7 @@
 #include "motion/fk.h"
 #include "motion/motion_beats.h"
 #include "test_support.h"
+#include "point_resample.h"
 
 using namespace cadence;
 using namespace cadence::motion;
@@ -99,20 +100,6 @@ double step_rate_bpm(const Motion& m) {
   return step > 0 ? 60.0 / step : 0.0;
 }
 
-// Linear resampling of a point clip to `factor` times its speed (same frame time).
-PointMatrix resample_speed(const PointMatrix& p, double factor) {
-  const int n = static_cast<int>(p.rows());
-  const int m = static_cast<int>(std::floor((n - 1) / factor)) + 1;
-  PointMatrix out(m, p.cols());
-  for (int i = 0; i < m; ++i) {
-    const double src = std::min(i * factor, n - 1.0);
-    const int a = static_cast<int>(std::floor(src));
-    const int b = std::min(a + 1, n - 1);
-    out.row(i) = (1.0 - (src - a)) * p.row(a) + (src - a) * p.row(b);
-  }
-  return out;
-}
-
 struct Clip {
   std::string name;
   Motion motion;
@@ -176,7 +163,7 @@ TEST_CASE("speed equivariance: 0.8x and 1.25x scale the tempo alike", "[motion][
       table << "\n  " << name << ": " << base << " BPM";
       for (double factor : {0.8, 1.25}) {
         const double t =
-            detect_motion_beats_from_points(resample_speed(c.points, factor), c.motion.frame_time_s).tempo_bpm;
+            detect_motion_beats_from_points(test::resample_speed(c.points, factor), c.motion.frame_time_s).tempo_bpm;
         const double ratio = t / (base * factor);
         table << ", " << factor << "x ratio " << ratio;
         within5 = within5 && std::abs(ratio - 1.0) <= 0.05;

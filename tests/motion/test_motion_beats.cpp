@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "motion/motion_beats.h"
+#include "point_resample.h"
 
 using namespace cadence;
 using namespace cadence::motion;
@@ -59,21 +60,6 @@ PointMatrix swing_points(const SwingClip& c, double (*phase_of)(double) = nullpt
 }
 
 double expected_bpm(const SwingClip& c) { return 2.0 * 60.0 / c.stride_s; }
-
-// Linear resampling of a point clip to `factor` times its speed (factor 1.25: plays 25 % faster).
-PointMatrix resample_speed(const PointMatrix& p, double factor) {
-  const int n = static_cast<int>(p.rows());
-  const int m = static_cast<int>(std::floor((n - 1) / factor)) + 1;
-  PointMatrix out(m, p.cols());
-  for (int i = 0; i < m; ++i) {
-    const double src = std::min(i * factor, n - 1.0);
-    const int a = static_cast<int>(std::floor(src));
-    const int b = std::min(a + 1, n - 1);
-    const double w = src - a;
-    out.row(i) = (1.0 - w) * p.row(a) + w * p.row(b);
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -277,7 +263,7 @@ TEST_CASE("speed equivariance: a clip played 0.8x / 1.25x has its tempo scaled a
   const double base = detect_motion_beats_from_points(p, 1.0 / c.fps).tempo_bpm;
   REQUIRE(base == Approx(expected_bpm(c)).epsilon(0.02));
   for (double factor : {0.8, 1.25}) {
-    const MotionBeats b = detect_motion_beats_from_points(resample_speed(p, factor), 1.0 / c.fps);
+    const MotionBeats b = detect_motion_beats_from_points(test::resample_speed(p, factor), 1.0 / c.fps);
     CHECK(b.tempo_bpm == Approx(base * factor).epsilon(0.02));
   }
 }
