@@ -29,7 +29,8 @@ const std::vector<std::string> kLocomotion = {"02_01",       "02_01_poses", "07_
                                               "35_01_poses", "35_17_poses", "131_01"};
 // Known weakness, reported rather than hidden: 131_01 is a stylized start-walk-stop (Michael Jackson
 // styled motions) with pauses; its PC curves have irregular extrema and the tempo comes out ~20 %
-// below the foot-strike rate. Its checks are CHECK_NOFAIL: printed as failures, not counted.
+// below the foot-strike rate. Its tempo checks are CHECK_NOFAIL: printed as failures, not counted; what is
+// asserted for it is that its confidence flags the result as unreliable.
 const std::string kKnownWeak = "131_01";
 const std::vector<std::string> kDances = {"05_02_poses", "05_06",         "55_02_poses",
                                           "60_01_poses", "85_02_poses",   "Easy_01_female_30fps",
@@ -130,6 +131,7 @@ double hit_share(const std::vector<double>& reference, const std::vector<double>
 TEST_CASE("locomotion: tempo matches the foot-strike step rate", "[motion][beats][shared]") {
   CADENCE_REQUIRE_SHARED(shared);
   std::vector<double> errors;
+  double weak_confidence = 1.0, lowest_other_confidence = 1.0;
   std::ostringstream table;
   for (const std::string& name : kLocomotion) {
     const Clip c = load(shared, name);
@@ -141,11 +143,18 @@ TEST_CASE("locomotion: tempo matches the foot-strike step rate", "[motion][beats
     table << "\n  " << name << ": tempo " << b.tempo_bpm << " BPM (PC" << b.component << ", confidence "
           << b.confidence << "), foot strikes " << steps << " steps/min, error " << 100 * error << " %";
     INFO(name << " tempo " << b.tempo_bpm << " step rate " << steps);
-    if (name == kKnownWeak)
+    if (name == kKnownWeak) {
       CHECK_NOFAIL(error <= 0.05);  // reported, see kKnownWeak
-    else
+      weak_confidence = b.confidence;
+    } else {
       CHECK(error <= 0.05);
+      lowest_other_confidence = std::min(lowest_other_confidence, b.confidence);
+    }
   }
+  // Where the tempo is wrong the detector must say it is unsure: the known-weak clip's confidence is
+  // below one half and below that of every clip whose tempo is right.
+  CHECK(weak_confidence < 0.5);
+  CHECK(weak_confidence < lowest_other_confidence);
   WARN("locomotion vs foot strikes:" << table.str() << "\n  median error " << 100 * median(errors) << " %");
   CHECK(median(errors) <= 0.02);
 }
