@@ -13,9 +13,10 @@ jobs="$(nproc 2>/dev/null || echo 2)"
 packages=(build-essential cmake pkg-config git
           libeigen3-dev libsndfile1-dev libkissfft-dev libcli11-dev catch2 nlohmann-json3-dev)
 if [[ "$mode" == test ]]; then
-  # clang + its runtimes for the libFuzzer target; chromium for the report's browser test;
-  # aubio-tools only for the side-by-side comparison with aubio (not a dependency).
-  packages+=(clang libclang-rt-14-dev chromium aubio-tools python3)
+  # clang + its runtimes for the libFuzzer target; chromium for the report's browser test; blender for
+  # the test that Blender's BVH importer reads the dance; aubio-tools only for the side-by-side
+  # comparison with aubio (not a dependency).
+  packages+=(clang libclang-rt-14-dev chromium blender aubio-tools python3)
 fi
 
 sudo_cmd=()

@@ -1,0 +1,16 @@
+# Blender's own BVH importer reads what `cadence dance` writes: the bundled demo (on a copy of
+# examples/db, on the salsa clip's rig) is imported by headless Blender (import_bvh.py), which checks
+# the bones, one key per frame over the whole clip and the root's path against the file. Skipped with a
+# message when blender is not installed (scripts/setup.sh test installs Debian's blender).
+find_program(CADENCE_BLENDER NAMES blender)
+set(blender_test "blender: the dance BVH imports with every joint and frame, root path as written")
+add_test(NAME ${blender_test}
+  COMMAND ${CMAKE_COMMAND}
+    -DCADENCE=$<TARGET_FILE:cadence>
+    -DBLENDER=${CADENCE_BLENDER}
+    -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/import_bvh.py
+    -DDATABASE=${PROJECT_SOURCE_DIR}/examples/db
+    -DMUSIC=${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/demo
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_blender_test.cmake)
+set_tests_properties(${blender_test} PROPERTIES TIMEOUT 240 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)

@@ -1,0 +1,38 @@
+# cmake -DCADENCE=... -DBLENDER=... -DSCRIPT=import_bvh.py -DDATABASE=... -DMUSIC=... -DWORK_DIR=... -P run_blender_test.cmake
+#
+# 1. `cadence dance MUSIC --db WORK_DIR/db --skeleton DATABASE/cmu_60_01.bvh -o dance.bvh` on a copy of
+#    the database (the index is not written into the source tree);
+# 2. `cadence inspect --json dance.bvh` for the frame and joint counts our reader sees;
+# 3. headless Blender imports dance.bvh with its BVH importer and checks it against the file (import_bvh.py);
+#    its joint and frame counts must equal ours.
+if(NOT BLENDER OR NOT EXISTS "${BLENDER}")
+  message("SKIPPED: blender is not installed (apt-get install blender); the Blender import test needs it")
+  return()
+endif()
+file(REMOVE_RECURSE "${WORK_DIR}")
+file(MAKE_DIRECTORY "${WORK_DIR}/db")
+file(GLOB clips "${DATABASE}/*.bvh")
+file(COPY ${clips} DESTINATION "${WORK_DIR}/db")
+
+function(run out_var)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  set(${out_var} "${out}" PARENT_SCOPE)
+endfunction()
+run(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" --skeleton "${DATABASE}/cmu_60_01.bvh"
+    -o "${WORK_DIR}/dance.bvh" --seed 1)
+run(info "${CADENCE}" inspect --json "${WORK_DIR}/dance.bvh")
+string(JSON frames GET "${info}" frame_count)
+string(JSON joints GET "${info}" joint_count)
+
+run(out "${BLENDER}" -b --factory-startup --python-exit-code 3 --python "${SCRIPT}" -- "${WORK_DIR}/dance.bvh")
+message(STATUS "${out}")
+if(NOT out MATCHES "blender-import: ok [^\n]*: ([0-9]+) bones, ([0-9]+) frames")
+  message(FATAL_ERROR "Blender's import did not report success:\n${out}")
+endif()
+if(NOT CMAKE_MATCH_1 EQUAL joints OR NOT CMAKE_MATCH_2 EQUAL frames)
+  message(FATAL_ERROR "Blender imported ${CMAKE_MATCH_1} bones and ${CMAKE_MATCH_2} frames; cadence reads ${joints} joints and ${frames} frames")
+endif()
+message(STATUS "Blender and cadence agree: ${joints} joints, ${frames} frames")
