@@ -55,6 +55,16 @@ DetectorCheck detect_and_compare(const motion::Motion& output, const std::vector
 
 }  // namespace
 
+std::vector<double> source_accelerations(const motion::Motion& clip) {
+  std::vector<double> values;
+  if (clip.frame_count() < 3) return values;
+  const Eigen::MatrixXd a = point_accelerations(motion::forward_kinematics(clip), clip.frame_time_s);
+  values.reserve(static_cast<std::size_t>((a.rows() - 2) * a.cols()));
+  for (Eigen::Index f = 1; f + 1 < a.rows(); ++f)
+    for (Eigen::Index p = 0; p < a.cols(); ++p) values.push_back(a(f, p));
+  return values;
+}
+
 AlignmentCheck check_alignment(const AlignmentInputs& inputs, const AlignmentCheckOptions& options) {
   if (inputs.output == nullptr) throw ParameterError("alignment check: no output motion");
   if (!(options.tolerance_s > 0.0) || !(options.sigma_s > 0.0) || !(options.junction_window_s > 0.0))
@@ -77,10 +87,9 @@ AlignmentCheck check_alignment(const AlignmentInputs& inputs, const AlignmentChe
   // Accelerations of the sources (all points, all interior frames) and at the output's junctions.
   std::vector<double> source_values;
   for (const motion::Motion* source : inputs.sources) {
-    if (source == nullptr || source->frame_count() < 3) continue;
-    const Eigen::MatrixXd a = point_accelerations(motion::forward_kinematics(*source), source->frame_time_s);
-    for (Eigen::Index f = 1; f + 1 < a.rows(); ++f)
-      for (Eigen::Index p = 0; p < a.cols(); ++p) source_values.push_back(a(f, p));
+    if (source == nullptr) continue;
+    const std::vector<double> values = source_accelerations(*source);
+    source_values.insert(source_values.end(), values.begin(), values.end());
   }
   check.source_p99_acceleration = source_values.empty() ? 0.0 : percentile(std::move(source_values), 99.0);
   check.junction_times_s = inputs.junction_times_s;

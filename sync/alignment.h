@@ -72,6 +72,10 @@ struct AlignmentInputs {
   double band_min = 0.0, band_max = 0.0;
 };
 
+// Every point acceleration of a clip at its interior frames (point_accelerations of its forward
+// kinematics), units/s^2: the check's source percentile is taken over these values of all sources.
+std::vector<double> source_accelerations(const motion::Motion& clip);
+
 // Throws ParameterError for bad options or a missing output motion.
 AlignmentCheck check_alignment(const AlignmentInputs& inputs, const AlignmentCheckOptions& options = {});
 

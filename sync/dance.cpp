@@ -16,7 +16,9 @@
 #include "motion/bvh.h"
 #include "motion/fk.h"
 #include "motion/skeleton.h"
+#include "sync/alignment.h"
 #include "sync/blend.h"
+#include "sync/metrics.h"
 
 namespace cadence::sync {
 
@@ -60,13 +62,27 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
   return db;
 }
 
-double effective_blend_window_s(const MusicBeats& music, const DanceOptions& options) {
-  if (!(options.blend_window_s > 0.0))
+std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
+                                             const MusicBeats& music, const DanceOptions& options) {
+  if (!(options.blend_window_s > 0.0) || !std::isfinite(options.blend_window_s))
     throw ParameterError("dance: blend_window_s=" + std::to_string(options.blend_window_s) + " must be > 0");
-  double shortest = std::numeric_limits<double>::infinity();
-  for (std::size_t j = 1; j < music.beat_times_s.size(); ++j)
-    shortest = std::min(shortest, music.beat_times_s[j] - music.beat_times_s[j - 1]);
-  return std::min(options.blend_window_s, 0.9 * shortest);
+  if (!(options.blend_window_beats >= 0.0) || !std::isfinite(options.blend_window_beats))
+    throw ParameterError("dance: blend_window_beats=" + std::to_string(options.blend_window_beats) + " must be >= 0");
+  // [s of music] / [motion beats] = output time per motion beat of a step
+  auto period = [&](const PlanSegment& seg, std::size_t k) {
+    const double music_s = music.beat_times_s[static_cast<std::size_t>(seg.music_beats[k + 1])] -
+                           music.beat_times_s[static_cast<std::size_t>(seg.music_beats[k])];
+    return music_s / static_cast<double>(seg.source_beats[k + 1] - seg.source_beats[k]);
+  };
+  std::vector<double> windows;
+  for (std::size_t k = 1; k < plan.segments.size() && k < segments.size(); ++k) {
+    const PlanSegment& before = plan.segments[k - 1];
+    const PlanSegment& after = plan.segments[k];
+    const double local = 0.5 * (period(before, before.music_beats.size() - 2) + period(after, 0));
+    const double span = std::min(segments[k - 1].end_s - segments[k - 1].start_s, segments[k].end_s - segments[k].start_s);
+    windows.push_back(std::min(std::max(options.blend_window_s, options.blend_window_beats * local), 0.9 * span));
+  }
+  return windows;
 }
 
 double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options) {
@@ -167,16 +183,28 @@ Eigen::Vector3d root_position_of(const motion::Skeleton& skeleton, const PoseTra
   return track_root_position(skeleton, track, 0);
 }
 
+std::vector<int> used_clips(const DancePlan& plan) {
+  std::vector<int> clips;
+  for (const PlanSegment& seg : plan.segments) clips.push_back(seg.clip);
+  return clips;
+}
+
 }  // namespace
 
 motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const DanceOptions& options) {
+                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                            const DanceOptions& options) {
   const double dt = output_frame_time_s(database, options);
   const int frames = output_frame_count(music, dt);
-  const double half = 0.5 * effective_blend_window_s(music, options);
   const GroundFrame ground = ground_frame(database.up);
   const motion::Skeleton& skeleton = database.skeleton;
   const std::size_t count = segments.size();
+  if (blend_windows_s.size() + 1 != std::max<std::size_t>(count, 1))
+    throw ParameterError("dance: " + std::to_string(blend_windows_s.size()) + " blend windows for " +
+                         std::to_string(count) + " segments");
+  // Half window of the junction at the start of segment i (0 for the first segment and past the last).
+  std::vector<double> half(count + 1, 0.0);
+  for (std::size_t k = 1; k < count; ++k) half[k] = 0.5 * blend_windows_s[k - 1];
 
   // Each segment sampled over its span plus half a window on both sides, then aligned on the ground.
   std::vector<PoseTrack> tracks(count);
@@ -185,8 +213,11 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   for (std::size_t i = 0; i < count; ++i) {
     const RenderedSegment& seg = segments[i];
     const motion::Motion& clip = database.clips[static_cast<std::size_t>(plan.segments[i].clip)].motion;
-    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s - half, dt) - 1e-9)), 0, frames - 1);
-    const int fb = std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + half, dt) + 1e-9)), fa, frames - 1);
+    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s - half[i], dt) - 1e-9)), 0, frames - 1);
+    // The last segment runs to the last frame, which may lie up to a frame past the music's end.
+    const int fb = i + 1 == count ? frames - 1
+                                  : std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + half[i + 1], dt) + 1e-9)),
+                                               fa, frames - 1);
     std::vector<double> times;
     for (int f = fa; f <= fb; ++f) times.push_back(map_time(seg.map, frames_to_seconds(f, dt)));
     first_frame[i] = fa;
@@ -215,12 +246,12 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
     // Blend partner: the previous segment just after a junction, the next one just before.
     std::size_t a = i, b = i;
     double w = 0.0;
-    if (i > 0 && t < segments[i].start_s + half) {
+    if (i > 0 && t < segments[i].start_s + half[i]) {
       a = i - 1;
-      w = blend_weight((t - (segments[i].start_s - half)) / (2.0 * half));
-    } else if (i + 1 < count && t >= segments[i].end_s - half) {
+      w = blend_weight((t - (segments[i].start_s - half[i])) / (2.0 * half[i]));
+    } else if (i + 1 < count && t >= segments[i].end_s - half[i + 1]) {
       b = i + 1;
-      w = blend_weight((t - (segments[i].end_s - half)) / (2.0 * half));
+      w = blend_weight((t - (segments[i].end_s - half[i + 1])) / (2.0 * half[i + 1]));
     }
     const int fa = f - first_frame[a], fb = f - first_frame[b];
     if (a == b || w <= 0.0 || w >= 1.0) {
@@ -264,8 +295,8 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
     };
     for (std::size_t k = 1; k < count; ++k) {
       const double junction = segments[k].start_s;
-      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction - half, dt))));
-      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + half, dt))));
+      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction - half[k], dt))));
+      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + half[k], dt))));
       if (fb < fa) continue;
       const int clip_a = plan.segments[k - 1].clip, clip_b = plan.segments[k].clip;
       const auto& ca = contacts_of(clip_a);
@@ -289,20 +320,89 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
 }
 
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options) {
-  DanceResult result;
+  if (!(options.max_junction_acceleration_ratio >= 0.0) || options.max_replans < 0)
+    throw ParameterError("dance: max_junction_acceleration_ratio must be >= 0 and max_replans >= 0");
   const GroundFrame ground = ground_frame(database.up);
   std::vector<BeatFeatures> features;
   features.reserve(database.clips.size());
   for (const BeatClip& clip : database.clips)
     features.push_back(compute_beat_features(clip, ground, database.body_height, options.features));
-  result.graph = build_beat_graph(database.clips, features, options.plan);
-  result.plan = plan_dance(result.graph, music, options.plan);
-  result.segments = render_segments(database.clips, result.plan, music, options.plan);
-  result.blend_window_s = effective_blend_window_s(music, options);
-  for (std::size_t i = 1; i < result.segments.size(); ++i) result.junction_times_s.push_back(result.segments[i].start_s);
-  result.motion = render_dance(database, result.plan, music, result.segments, options);
-  result.database = std::move(database);
-  return result;
+  BeatGraph graph = build_beat_graph(database.clips, features, options.plan);
+
+  // The source side of the junction bound: every point acceleration of each clip a plan uses (cached).
+  std::map<int, std::vector<double>> accelerations;
+  auto source_p99 = [&](const DancePlan& plan) {
+    std::vector<double> values;
+    const std::vector<int> used = used_clips(plan);
+    for (int c : std::set<int>(used.begin(), used.end())) {
+      auto it = accelerations.find(c);
+      if (it == accelerations.end())
+        it = accelerations.emplace(c, source_accelerations(database.clips[static_cast<std::size_t>(c)].motion)).first;
+      values.insert(values.end(), it->second.begin(), it->second.end());
+    }
+    return values.empty() ? 0.0 : percentile(std::move(values), 99.0);
+  };
+
+  DanceResult best;
+  bool have_best = false;
+  for (int attempt = 0;; ++attempt) {
+    DanceResult result;
+    result.plan = plan_dance(graph, music, options.plan);
+    result.segments = render_segments(database.clips, result.plan, music, options.plan);
+    result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
+    result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
+    for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
+    for (std::size_t i = 1; i < result.segments.size(); ++i) result.junction_times_s.push_back(result.segments[i].start_s);
+    result.motion = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+    result.replans = attempt;
+
+    // Measured as the alignment check measures the written BVH: peaks within half the widest window.
+    std::vector<std::size_t> offending;
+    if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
+      const double p99 = source_p99(result.plan);
+      const JunctionAcceleration j =
+          measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
+                                        result.junction_times_s, 0.5 * result.blend_window_s);
+      for (std::size_t k = 0; k < j.peak_per_junction.size(); ++k) {
+        const double ratio = p99 > 0.0 ? j.peak_per_junction[k] / p99 : 0.0;
+        result.junction_acceleration_ratio.push_back(ratio);
+        if (std::isfinite(ratio)) result.worst_junction_ratio = std::max(result.worst_junction_ratio, ratio);
+        if (options.max_junction_acceleration_ratio > 0.0 && ratio > options.max_junction_acceleration_ratio)
+          offending.push_back(k);
+      }
+    }
+    const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
+    if (offending.empty() || attempt >= options.max_replans) {
+      if (!offending.empty()) {
+        if (!better) {
+          best.replans = attempt;
+          result = std::move(best);
+        }
+        std::ostringstream msg;
+        msg << std::fixed << std::setprecision(2) << "junction bound not met after " << attempt
+            << " re-plans: worst junction " << result.worst_junction_ratio << "x the source p99 acceleration (bound "
+            << options.max_junction_acceleration_ratio << "x)";
+        result.warnings.push_back(msg.str());
+      }
+      result.graph = std::move(graph);
+      result.database = std::move(database);
+      return result;
+    }
+    // Take the offending jumps out of the graph and plan again.
+    for (std::size_t k : offending) {
+      const PlanSegment& from = result.plan.segments[k];
+      const PlanSegment& to = result.plan.segments[k + 1];
+      const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
+      const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
+      std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(s)];
+      jumps.erase(std::remove_if(jumps.begin(), jumps.end(), [t](const BeatGraph::Jump& x) { return x.target == t; }),
+                  jumps.end());
+    }
+    if (better) {
+      best = std::move(result);
+      have_best = true;
+    }
+  }
 }
 
 }  // namespace cadence::sync

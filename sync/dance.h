@@ -5,8 +5,14 @@
 // motion beat time), clamped to the clip (a clip that runs out holds its pose; the planner charges for
 // that); the first segment is played from the music start, the last to the music end, by linear
 // extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
-// and mixed with it over blend_window_s centred on the junction; planted feet are pinned during the
-// mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+// and mixed with it over a window centred on the junction (junction_blend_windows_s); planted feet are
+// pinned during the mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+//
+// Junction bound: after rendering, each junction's peak joint acceleration (max over points within
+// half the widest blend window, as the alignment check measures it) is compared with the 99th
+// percentile of the used source clips' joint accelerations; the jumps of junctions above
+// max_junction_acceleration_ratio times that are removed from the beat graph and the dance is planned
+// again (at most max_replans times; then the plan with the lowest worst ratio is kept, with a warning).
 #pragma once
 
 #include <cstdint>
@@ -60,12 +66,14 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
 struct DanceOptions {
   PlanOptions plan;
   FeatureOptions features;
-  double blend_window_s = 0.3;          // junction blend window, s, > 0 (shrunk to 0.9 of the shortest
-                                        // adjacent beat interval when the music is faster)
+  double blend_window_s = 0.3;          // shortest junction blend window, s, > 0 (see junction_blend_windows_s)
+  double blend_window_beats = 1.0;      // the window is at least this many local motion-beat periods, >= 0
   double frame_time_s = 0.0;            // output frame time, s; 0: the first usable clip's
   bool pin_feet = true;
   double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...
   double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
+  double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
+  int max_replans = 40;                 // re-plans allowed to meet it, >= 0
 };
 
 struct RenderedSegment {
@@ -83,7 +91,12 @@ struct DanceResult {
   DancePlan plan;
   std::vector<RenderedSegment> segments;
   std::vector<double> junction_times_s;  // one per transition
-  double blend_window_s = 0.0;           // as used
+  std::vector<double> blend_windows_s;   // one per transition, as used
+  double blend_window_s = 0.0;           // the widest of them (without transitions: blend_window_s)
+  std::vector<double> junction_acceleration_ratio;  // per transition: peak / source p99 (see above)
+  double worst_junction_ratio = 0.0;     // their max
+  int replans = 0;                       // plans made again to meet the junction bound
+  std::vector<std::string> warnings;     // e.g. the bound could not be met
   motion::Motion motion;                 // the dance, on database.skeleton
 };
 
@@ -91,10 +104,20 @@ struct DanceResult {
 std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips, const DancePlan& plan,
                                              const MusicBeats& music, const PlanOptions& options);
 motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const DanceOptions& options);
+                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                            const DanceOptions& options);
 
-// The blend window actually used: blend_window_s, shrunk to 0.9 of the shortest music beat interval.
-double effective_blend_window_s(const MusicBeats& music, const DanceOptions& options);
+// The blend window of each junction (one per transition), s: the longer of blend_window_s and
+// blend_window_beats local motion-beat periods (the output time one source beat takes at the junction:
+// the mean over the last step of the segment before and the first step of the one after; a 1:2 step's
+// period is two music beats, a 2:1 step's half of one), but at most 0.9 of the shorter of the two
+// segments' spans, so neighbouring windows never overlap. A window short against the motion's beat
+// period bends the pose difference of the junction into the beat itself (the mix adds the pose
+// difference times the weight's slope, largest at the junction beat), which moves or erases the accent
+// there; scaling it with the period keeps that bend as gentle, relative to the beat, at every tempo.
+// Throws ParameterError for bad options.
+std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
+                                             const MusicBeats& music, const DanceOptions& options);
 
 // Output frame time and frame count covering [0, music end]: ceil(duration / dt) + 1 frames.
 double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options);

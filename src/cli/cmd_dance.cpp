@@ -33,8 +33,12 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--seed", options.seed, "seed for the planner's tie-breaking jitter")->capture_default_str();
   sub.add_option("--max-speed-change", options.max_speed_change,
                  "playback speed stays within [1/(1+x), 1+x]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
-  sub.add_option("--blend-window-s", options.blend_window_s, "blend window centred on each junction beat, s")
+  sub.add_option("--blend-window-s", options.blend_window_s,
+                 "shortest blend window centred on each junction beat, s (it spans at least one local motion-beat period)")
       ->capture_default_str()->check(CLI::Range(0.02, 2.0));
+  sub.add_option("--blend-window-beats", options.blend_window_beats,
+                 "the blend window spans at least this many local motion-beat periods (0: --blend-window-s only)")
+      ->capture_default_str()->check(CLI::Range(0.0, 4.0));
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the first usable clip's)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
 }
@@ -103,7 +107,9 @@ int run_dance(const DanceCliOptions& options) {
   dance.plan.seed = options.seed;
   if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
   dance.blend_window_s = options.blend_window_s;
+  dance.blend_window_beats = options.blend_window_beats;
   const sync::DanceResult result = sync::synthesize_dance(std::move(db), music, dance);
+  for (const std::string& w : result.warnings) std::cerr << "warning: " << w << "\n";
 
   motion::write_bvh(result.motion, output);
   const motion::Motion written = motion::read_bvh(output);

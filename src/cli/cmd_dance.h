@@ -25,6 +25,7 @@ struct DanceCliOptions {
   double max_speed_change = 0.25;
   std::string skeleton;          // empty: the first usable clip's
   double blend_window_s = 0.3;
+  double blend_window_beats = 1.0;  // the window spans at least this many local motion-beat periods
   std::string report;            // optional HTML alignment report (sync/report.h), as `cadence report`
 };
 
