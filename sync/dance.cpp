@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -29,12 +30,24 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
     db.skeleton = *skeleton;
     reference_name = "the --skeleton file";
   } else {
-    for (const ClipInput& in : inputs)
-      if (in.beat_times_s.size() >= 2) {
-        db.skeleton = in.motion.skeleton;
-        reference_name = in.name;
-        break;
+    // The rig whose clips with 2 beats or more hold the most beats (ties: the rig met first).
+    std::size_t best_beats = 0;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      if (inputs[i].beat_times_s.size() < 2) continue;
+      std::size_t total = 0;
+      bool met_before = false;
+      for (std::size_t k = 0; k < inputs.size(); ++k) {
+        if (inputs[k].beat_times_s.size() < 2 || !same_joint_names(inputs[k].motion.skeleton, inputs[i].motion.skeleton))
+          continue;
+        if (k < i) met_before = true;
+        total += inputs[k].beat_times_s.size();
       }
+      if (!met_before && total > best_beats) {
+        best_beats = total;
+        db.skeleton = inputs[i].motion.skeleton;
+        reference_name = inputs[i].name;
+      }
+    }
   }
   for (ClipInput& in : inputs) {
     if (in.beat_times_s.size() < 2) {
@@ -424,35 +437,64 @@ std::vector<double> planning_beats(const motion::MotionBeats& beats, double fram
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
                                 const motion::Skeleton* skeleton) {
   // Decide usability from the index (names) before reading any file.
-  std::vector<std::string> reference_names;
+  std::vector<std::vector<double>> beats(index.clips.size());
+  for (std::size_t i = 0; i < index.clips.size(); ++i)
+    if (index.clips[i].error.empty()) beats[i] = planning_beats(index.clips[i].beats, index.clips[i].frame_time_s);
+  auto same_names = [](const std::vector<std::string>& a, const std::set<std::string>& names) {
+    return a.size() == names.size() && std::all_of(a.begin(), a.end(), [&](const std::string& n) { return names.count(n) > 0; });
+  };
+  std::set<std::string> names;
   std::string reference = "the --skeleton file";
+  std::string choice;
+  std::size_t reference_clip = index.clips.size();
   if (skeleton != nullptr) {
-    reference_names = skeleton->names;
+    names.insert(skeleton->names.begin(), skeleton->names.end());
   } else {
-    for (const motion::ClipAnnotation& clip : index.clips)
-      if (clip.error.empty() && planning_beats(clip.beats, clip.frame_time_s).size() >= 2) {
-        reference_names = clip.joint_names;
-        reference = clip.path;
-        break;
+    // The rig (skeleton signature) whose usable clips hold the most motion beats; ties: the first in
+    // index order. Its first clip in index order gives the output skeleton.
+    std::map<std::string, std::size_t> seen;
+    std::size_t best_beats = 0;
+    int rigs = 0;
+    for (std::size_t i = 0; i < index.clips.size(); ++i) {
+      const motion::ClipAnnotation& clip = index.clips[i];
+      if (beats[i].size() < 2 || seen.count(clip.skeleton_signature) > 0) continue;
+      seen[clip.skeleton_signature] = i;
+      ++rigs;
+      const std::set<std::string> rig(clip.joint_names.begin(), clip.joint_names.end());
+      std::size_t total = 0;
+      for (std::size_t k = 0; k < index.clips.size(); ++k)
+        if (beats[k].size() >= 2 && same_names(index.clips[k].joint_names, rig)) total += beats[k].size();
+      if (total > best_beats) {
+        best_beats = total;
+        reference_clip = i;
       }
+    }
+    if (reference_clip < index.clips.size()) {
+      const motion::ClipAnnotation& clip = index.clips[reference_clip];
+      names.insert(clip.joint_names.begin(), clip.joint_names.end());
+      reference = clip.path;
+      std::ostringstream msg;
+      msg << "output skeleton: the rig of " << clip.path << " (" << clip.joint_names.size() << " joints), whose usable clips hold "
+          << best_beats << " motion beats, the most of " << rigs << (rigs == 1 ? " rig" : " rigs")
+          << " (--skeleton picks another)";
+      choice = msg.str();
+    }
   }
-  const std::set<std::string> names(reference_names.begin(), reference_names.end());
   std::vector<std::string> warnings;
   std::vector<ClipInput> inputs;
-  for (const motion::ClipAnnotation& clip : index.clips) {
+  std::optional<motion::Skeleton> reference_skeleton;
+  for (std::size_t i = 0; i < index.clips.size(); ++i) {
+    const motion::ClipAnnotation& clip = index.clips[i];
     if (!clip.error.empty()) {
       warnings.push_back(clip.path + ": skipped, annotation failed: " + clip.error);
       continue;
     }
-    const std::vector<double> beat_times = planning_beats(clip.beats, clip.frame_time_s);
+    const std::vector<double>& beat_times = beats[i];
     if (beat_times.size() < 2) {
       warnings.push_back(clip.path + ": skipped, only " + std::to_string(beat_times.size()) + " motion beats");
       continue;
     }
-    const bool same = clip.joint_names.size() == reference_names.size() &&
-                      std::all_of(clip.joint_names.begin(), clip.joint_names.end(),
-                                  [&](const std::string& n) { return names.count(n) > 0; });
-    if (!same) {
+    if (!same_names(clip.joint_names, names)) {
       warnings.push_back(clip.path + ": skipped, its joint names differ from the output skeleton's (" + reference + ")");
       continue;
     }
@@ -461,11 +503,14 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
     in.motion = motion::read_bvh(directory / clip.path);
     in.beat_times_s = beat_times;
     if (beat_times == clip.beats.beat_times_s) in.energy_per_beat = clip.beats.energy_per_beat;
+    if (i == reference_clip) reference_skeleton = in.motion.skeleton;
     inputs.push_back(std::move(in));
   }
+  if (skeleton == nullptr && reference_skeleton) skeleton = &*reference_skeleton;
   ClipDatabase db = select_usable_clips(std::move(inputs), skeleton);
   warnings.insert(warnings.end(), db.warnings.begin(), db.warnings.end());
   db.warnings = std::move(warnings);
+  db.skeleton_choice = choice;
   return db;
 }
 

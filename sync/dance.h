@@ -42,11 +42,13 @@ struct ClipDatabase {
   double body_height = 0.0;             // its rest height along up, file units
   std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
   std::vector<std::string> warnings;    // one per skipped clip, naming it and why
+  std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)
 };
 
-// Keeps the clips whose joint names match the output skeleton (`skeleton`, or when null the first clip
-// with at least 2 beats) and that have at least 2 motion beats; the rest are skipped with a warning.
-// Throws Error when no clip is usable.
+// Keeps the clips whose joint names match the output skeleton and that have at least 2 motion beats;
+// the rest are skipped with a warning. The output skeleton is `skeleton`, or when null that of the rig
+// (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
+// met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
 
 // The motion beats the planner uses for a clip: every extremum the detector found (coarse_beat_frames,
@@ -55,11 +57,13 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
 // planner more ways to meet the speed bound.
 std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s);
 
-// The usable clips of an annotated directory: clips whose index entry failed, has fewer than 2 beats
-// or other joint names than the output skeleton (`skeleton`, else the first clip with 2 beats) are
-// skipped with a warning without being read; the others are read (motion::read_bvh) with their
-// planning_beats (energy per beat recomputed for them). Throws IoError / ParseError from reading, Error when no
-// clip is usable.
+// The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
+// (skeleton_signature in the index) whose usable clips - index entries without error, with at least 2
+// planning beats and the rig's joint names - hold the most planning beats (ties: the rig met first in
+// index order), taken from its first clip in index order; the choice is described in skeleton_choice.
+// Clips whose entry failed, with fewer than 2 beats or other joint names are skipped with a warning
+// without being read; the others are read (motion::read_bvh) with their planning_beats (energy per beat
+// recomputed for them). Throws IoError / ParseError from reading, Error when no clip is usable.
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
                                 const motion::Skeleton* skeleton = nullptr);
 
@@ -67,7 +71,7 @@ struct DanceOptions {
   PlanOptions plan;
   FeatureOptions features;
   double blend_window_s = 0.3;          // shortest junction blend window, s, > 0 (see junction_blend_windows_s)
-  double blend_window_beats = 1.0;      // the window is at least this many local motion-beat periods, >= 0
+  double blend_window_beats = 0.75;     // the window is at least this many local motion-beat periods, >= 0
   double frame_time_s = 0.0;            // output frame time, s; 0: the first usable clip's
   bool pin_feet = true;
   double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...

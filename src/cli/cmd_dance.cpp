@@ -39,7 +39,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--blend-window-beats", options.blend_window_beats,
                  "the blend window spans at least this many local motion-beat periods (0: --blend-window-s only)")
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
-  sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the first usable clip's)");
+  sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the rig whose usable clips hold the most motion beats)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
 }
 
@@ -101,6 +101,7 @@ int run_dance(const DanceCliOptions& options) {
   sync::ClipDatabase db =
       sync::load_clip_database(database, index, skeleton_source ? &skeleton_source->skeleton : nullptr);
   for (const std::string& w : db.warnings) std::cerr << "warning: " << w << "\n";
+  if (!db.skeleton_choice.empty()) std::cout << db.skeleton_choice << "\n";
 
   sync::DanceOptions dance;
   dance.plan.max_speed_change = options.max_speed_change;

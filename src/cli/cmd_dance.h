@@ -23,9 +23,9 @@ struct DanceCliOptions {
   double fps = 0.0;              // 0: the database's
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
-  std::string skeleton;          // empty: the first usable clip's
+  std::string skeleton;          // empty: the rig whose usable clips hold the most motion beats
   double blend_window_s = 0.3;
-  double blend_window_beats = 1.0;  // the window spans at least this many local motion-beat periods
+  double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods
   std::string report;            // optional HTML alignment report (sync/report.h), as `cadence report`
 };
 

@@ -1,8 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "core/error.h"
+#include "motion/annotation.h"
 #include "motion/bvh.h"
 #include "motion/motion_beats.h"
 #include "motion/rotation.h"
@@ -147,4 +150,122 @@ TEST_CASE("music no clip can follow within the speed bound is a clear error", "[
   // 0.36 s music beats: 0.50 / 0.56 s motion beats give 1.39-1.56 (1:1), 2.8+ (2:1), 0.69-0.78 (1:2).
   REQUIRE_THROWS_WITH(synthesize_dance(select_usable_clips(inputs), synthetic_music(0.36, 20)),
                       Catch::Contains("too few usable motion beats"));
+}
+
+TEST_CASE("without a given skeleton the rig holding the most motion beats is the output's", "[sync][dance]") {
+  // other_rig.bvh comes first but holds fewer beats than the three clips of the stick rig.
+  std::vector<ClipInput> inputs = synthetic_inputs();
+  std::rotate(inputs.begin(), inputs.end() - 1, inputs.end());
+  REQUIRE(inputs.front().name == "other_rig.bvh");
+  const ClipDatabase db = select_usable_clips(inputs);
+  REQUIRE(db.clips.size() == 3);
+  REQUIRE(db.skeleton.names == inputs[1].motion.skeleton.names);
+  REQUIRE(db.warnings.size() == 1);
+  REQUIRE_THAT(db.warnings.front(), Catch::Contains("other_rig.bvh"));
+  // Ties go to the rig met first: one clip of each rig with the same number of beats.
+  std::vector<ClipInput> tie;
+  tie.push_back(inputs[0]);
+  tie.push_back(inputs[1]);
+  tie[1].beat_times_s.resize(tie[0].beat_times_s.size());
+  tie[1].energy_per_beat.clear();
+  const ClipDatabase first = select_usable_clips(tie);
+  REQUIRE(first.clips.size() == 1);
+  REQUIRE(first.clips.front().name == "other_rig.bvh");
+}
+
+TEST_CASE("an annotated directory dances on the rig whose clips hold the most beats, and says so", "[sync][dance]") {
+  test::TempDir dir;
+  const motion::Skeleton stick = test::stick_skeleton("ZXY");
+  motion::Skeleton other = stick;
+  other.names[4] = "Skull";
+  // a_other.bvh is first in index order; the two stick clips hold more beats between them.
+  motion::write_bvh(test::swing_motion(other, 0.5, 6.0, 60.0, 0.0, 1.0), dir / "a_other.bvh");
+  motion::write_bvh(test::swing_motion(stick, 0.5, 6.0, 60.0, 0.1, 1.0), dir / "b_stick.bvh");
+  motion::write_bvh(test::swing_motion(stick, 0.56, 6.0, 60.0, 0.2, 0.7), dir / "c_stick.bvh");
+  const motion::AnnotateResult annotated = motion::annotate_directory(dir.path);
+  REQUIRE(annotated.failed == 0);
+  const ClipDatabase db = load_clip_database(dir.path, annotated.index);
+  REQUIRE(db.clips.size() == 2);
+  REQUIRE(db.skeleton.names == stick.names);
+  REQUIRE_THAT(db.skeleton_choice, Catch::Contains("b_stick.bvh") && Catch::Contains("of 2 rigs"));
+  REQUIRE(db.warnings.size() == 1);
+  REQUIRE_THAT(db.warnings.front(), Catch::Contains("a_other.bvh") && Catch::Contains("b_stick.bvh"));
+  // --skeleton still decides when given, and then no choice is reported.
+  const ClipDatabase given = load_clip_database(dir.path, annotated.index, &other);
+  REQUIRE(given.clips.size() == 1);
+  REQUIRE(given.clips.front().name == "a_other.bvh");
+  REQUIRE(given.skeleton_choice.empty());
+}
+
+TEST_CASE("junction blend windows span the local motion-beat period, without overlapping", "[sync][dance]") {
+  MusicBeats music;
+  for (int i = 0; i < 9; ++i) music.beat_times_s.push_back(0.5 * i);
+  music.duration_s = 4.0;
+  // Segment 0: 1:1 over beats 0-2; segment 1: 1:2 over beats 2-6 (one motion beat per two music
+  // beats: a 1 s motion-beat period); segment 2: 1:1 over beats 6-7; segment 3: 1:1 over beats 7-8.
+  DancePlan plan;
+  plan.segments = {{0, {0, 1, 2}, {0, 1, 2}, {}}, {0, {2, 4, 6}, {4, 5, 6}, {}},
+                   {0, {6, 7}, {0, 1}, {}}, {0, {7, 8}, {3, 4}, {}}};
+  std::vector<RenderedSegment> segments(4);
+  const double bounds[5] = {0.0, 1.0, 3.0, 3.5, 4.0};
+  for (int i = 0; i < 4; ++i) {
+    segments[static_cast<std::size_t>(i)].start_s = bounds[i];
+    segments[static_cast<std::size_t>(i)].end_s = bounds[i + 1];
+  }
+  DanceOptions options;
+  options.blend_window_s = 0.3;
+  options.blend_window_beats = 0.75;
+  const std::vector<double> w = junction_blend_windows_s(plan, segments, music, options);
+  REQUIRE(w.size() == 3);
+  REQUIRE(w[0] == Approx(0.75 * 0.5 * (0.5 + 1.0)));  // mean of the 0.5 s and 1 s periods
+  REQUIRE(w[1] == Approx(0.45));                       // 0.75 * 0.75 s, capped at 0.9 * the 0.5 s segment
+  REQUIRE(w[2] == Approx(0.375));                      // 0.75 * 0.5 s
+  for (std::size_t k = 0; k + 1 < w.size(); ++k)
+    REQUIRE(0.5 * (w[k] + w[k + 1]) <= segments[k + 1].end_s - segments[k + 1].start_s);
+  options.blend_window_beats = 0.0;
+  for (double window : junction_blend_windows_s(plan, segments, music, options)) REQUIRE(window == Approx(0.3));
+  options.blend_window_s = 0.0;
+  REQUIRE_THROWS_WITH(junction_blend_windows_s(plan, segments, music, options), Catch::Contains("blend_window_s"));
+}
+
+TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dance]") {
+  const MusicBeats music = synthetic_music(0.52, 36);
+  DanceOptions free;
+  free.max_junction_acceleration_ratio = 0.0;  // unchecked
+  const DanceResult unchecked = synthesize_dance(select_usable_clips(synthetic_inputs()), music, free);
+  REQUIRE(unchecked.replans == 0);
+  REQUIRE(unchecked.junction_acceleration_ratio.size() == unchecked.plan.transitions.size());
+  REQUIRE(unchecked.worst_junction_ratio > 0.0);
+  // A bound just below what the unchecked plan reaches forces at least one re-plan.
+  DanceOptions bounded;
+  bounded.max_junction_acceleration_ratio = 0.95 * unchecked.worst_junction_ratio;
+  const DanceResult result = synthesize_dance(select_usable_clips(synthetic_inputs()), music, bounded);
+  REQUIRE(result.replans >= 1);
+  if (result.warnings.empty()) {
+    REQUIRE(result.worst_junction_ratio <= bounded.max_junction_acceleration_ratio);
+  } else {
+    REQUIRE(result.replans == bounded.max_replans);
+    REQUIRE_THAT(result.warnings.front(), Catch::Contains("junction bound not met"));
+  }
+  // The jump that broke the bound is gone from the graph.
+  std::size_t worst = 0;
+  for (std::size_t k = 0; k < unchecked.junction_acceleration_ratio.size(); ++k)
+    if (unchecked.junction_acceleration_ratio[k] > unchecked.junction_acceleration_ratio[worst]) worst = k;
+  const PlanSegment& from = unchecked.plan.segments[worst];
+  const PlanSegment& to = unchecked.plan.segments[worst + 1];
+  const int s = result.graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
+  const int t = result.graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
+  for (const BeatGraph::Jump& jump : result.graph.jumps[static_cast<std::size_t>(s)]) REQUIRE(jump.target != t);
+  // What the synthesizer measured is what the alignment check measures on the motion.
+  AlignmentInputs inputs;
+  inputs.output = &result.motion;
+  inputs.music_beats_s = music.beat_times_s;
+  std::set<int> used;
+  for (const PlanSegment& seg : result.plan.segments) used.insert(seg.clip);
+  for (int c : used) inputs.sources.push_back(&result.database.clips[static_cast<std::size_t>(c)].motion);
+  inputs.junction_times_s = result.junction_times_s;
+  AlignmentCheckOptions check_options;
+  check_options.junction_window_s = 0.5 * result.blend_window_s;
+  const AlignmentCheck check = check_alignment(inputs, check_options);
+  REQUIRE(check.worst_junction_ratio == Approx(result.worst_junction_ratio).epsilon(1e-9));
 }

@@ -2,8 +2,12 @@
 // blending, BVH written and read back, alignment re-detected) on real clips and music.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
+#include <iomanip>
+#include <limits>
 #include <set>
+#include <sstream>
 
 #include "audio/analyze.h"
 #include "motion/annotation.h"
@@ -25,9 +29,12 @@ struct Outcome {
   double music_duration_s = 0.0;
 };
 
-// Copies the clips matching `suffix` from `from` into a scratch database, annotates it, dances.
-Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& music_path, const test::TempDir& dir,
-              const motion::Skeleton* skeleton = nullptr) {
+// Copies the clips matching `suffix` from `from` into a scratch database `dir`/db and annotates it.
+struct Database {
+  fs::path directory;
+  motion::MotionIndex index;
+};
+Database annotate_copy(const fs::path& from, const std::string& suffix, const test::TempDir& dir) {
   const fs::path db = dir / "db";
   fs::create_directories(db);
   for (const auto& entry : fs::directory_iterator(from)) {
@@ -35,14 +42,20 @@ Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& m
     if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
       fs::copy_file(entry.path(), db / name);
   }
-  const motion::AnnotateResult annotated = motion::annotate_directory(db);
+  return {db, motion::annotate_directory(db).index};
+}
+
+// Dances to `music_path`, writes the BVH into `dir`, reads it back and checks the alignment on it.
+Outcome dance(const Database& db, const fs::path& music_path, const test::TempDir& dir,
+              const motion::Skeleton* skeleton = nullptr) {
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
   const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
   Outcome out;
   out.music_duration_s = analysis.duration_s;
-  out.result = synthesize_dance(load_clip_database(db, annotated.index, skeleton), music);
-  motion::write_bvh(out.result.motion, dir / "dance.bvh");
-  const motion::Motion written = motion::read_bvh(dir / "dance.bvh");
+  out.result = synthesize_dance(load_clip_database(db.directory, db.index, skeleton), music);
+  const fs::path written_path = dir / (music_path.stem().string() + ".bvh");
+  motion::write_bvh(out.result.motion, written_path);
+  const motion::Motion written = motion::read_bvh(written_path);
   out.frames_read = written.frame_count();
   AlignmentInputs inputs;
   inputs.output = &written;
@@ -54,19 +67,35 @@ Outcome dance(const fs::path& from, const std::string& suffix, const fs::path& m
   }
   for (int c : used) inputs.sources.push_back(&out.result.database.clips[static_cast<std::size_t>(c)].motion);
   inputs.junction_times_s = out.result.junction_times_s;
+  inputs.min_instant_speed = std::numeric_limits<double>::infinity();
+  for (const RenderedSegment& r : out.result.segments) {
+    inputs.min_instant_speed = std::min(inputs.min_instant_speed, r.min_speed);
+    inputs.max_instant_speed = std::max(inputs.max_instant_speed, r.max_speed);
+  }
+  inputs.band_min = out.result.plan.min_speed_ratio;
+  inputs.band_max = out.result.plan.max_speed_ratio;
   AlignmentCheckOptions options;
   options.junction_window_s = 0.5 * out.result.blend_window_s;
   out.check = check_alignment(inputs, options);
   return out;
 }
 
-void require_targets(const Outcome& o) {
+// The hard bounds, on every song: full frame count read back, the music covered, speed ratios inside
+// [0.8, 1.25], no junction above 2x the source clips' p99 acceleration.
+void require_bounds(const Outcome& o) {
   INFO(alignment_summary(o.check));
   REQUIRE(o.frames_read == o.result.motion.frame_count());
   REQUIRE(o.result.motion.duration_s() >= o.music_duration_s - 1e-9);
   REQUIRE(o.check.min_speed_ratio >= 0.8 - 1e-12);
   REQUIRE(o.check.max_speed_ratio <= 1.25 + 1e-12);
+  REQUIRE(o.check.min_instant_speed >= 0.8 - 1e-9);
+  REQUIRE(o.check.max_instant_speed <= 1.25 + 1e-9);
   REQUIRE(o.check.worst_junction_ratio <= 2.0);
+}
+
+void require_targets(const Outcome& o) {
+  require_bounds(o);
+  INFO(alignment_summary(o.check));
   REQUIRE(o.check.stpca.alignment.share_matched >= 0.6);
   REQUIRE(o.check.stpca.above_chance >= 0.3);
 }
@@ -75,24 +104,51 @@ void require_targets(const Outcome& o) {
 
 TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sync][dance][shared]") {
   CADENCE_REQUIRE_SHARED(shared);
-  for (const char* song : {"dev_hiphop_90", "dev_house_120"}) {
+  test::TempDir dir;
+  const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
+  // The songs where the targets are met (docs/dance-synthesis.md, "Measured").
+  for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_piano_76_soft"}) {
     INFO(song);
-    test::TempDir dir;
-    const Outcome o = dance(shared / "data" / "bvh", "_poses.bvh", shared / "data" / "audio" / (std::string(song) + ".wav"), dir);
+    const Outcome o = dance(db, shared / "data" / "audio" / (std::string(song) + ".wav"), dir);
     WARN(song << ": " << alignment_summary(o.check));
     require_targets(o);
   }
 }
 
-// The bundled demo as examples/demo.sh runs it: the salsa clip's rig (cmu_60_01, --skeleton), so the
-// other three clips (another rig) are skipped with warnings.
+// Every song of the shared corpus (whatever it holds): the hard bounds always; the share and chance
+// table is printed.
+TEST_CASE("dance on every shared song keeps the hard bounds", "[sync][dance][shared]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  test::TempDir dir;
+  const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
+  std::vector<fs::path> songs;
+  for (const auto& entry : fs::directory_iterator(shared / "data" / "audio"))
+    if (entry.path().extension() == ".wav") songs.push_back(entry.path());
+  std::sort(songs.begin(), songs.end());
+  REQUIRE(songs.size() >= 8);
+  std::ostringstream table;
+  table << std::fixed << std::setprecision(2)
+        << "song: ST-PCA share (chance, above) | velocity share (chance) | worst junction / source p99 | speed\n";
+  for (const fs::path& song : songs) {
+    INFO(song.filename().string());
+    const Outcome o = dance(db, song, dir);
+    table << song.stem().string() << ": " << o.check.stpca.alignment.share_matched << " (" << o.check.stpca.chance_share
+          << ", +" << o.check.stpca.above_chance << ") | " << o.check.velocity.alignment.share_matched << " ("
+          << o.check.velocity.chance_share << ") | " << o.check.worst_junction_ratio << " | " << o.check.min_speed_ratio
+          << "-" << o.check.max_speed_ratio << "\n";
+    require_bounds(o);
+  }
+  WARN(table.str());
+}
+
+// The bundled demo as examples/demo.sh runs it, without --skeleton: the rig whose clips hold the most
+// motion beats (the salsa clip cmu_60_01's) is chosen, the other three clips (other rigs) are skipped.
 TEST_CASE("dance on the bundled example database and music meets the alignment targets", "[sync][dance][example]") {
   test::TempDir dir;
-  const fs::path db = test::source_dir() / "examples" / "db";
-  const motion::Motion salsa = motion::read_bvh(db / "cmu_60_01.bvh");
-  const Outcome o = dance(db, ".bvh", test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir,
-                          &salsa.skeleton);
+  const Database db = annotate_copy(test::source_dir() / "examples" / "db", ".bvh", dir);
+  const Outcome o = dance(db, test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir);
   WARN("bundled example: " << alignment_summary(o.check));
+  REQUIRE_THAT(o.result.database.skeleton_choice, Catch::Contains("cmu_60_01.bvh"));
   REQUIRE(o.result.database.warnings.size() == 3);  // 02_01, 05_06, 131_01: other rigs
   require_targets(o);
 }
