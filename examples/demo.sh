@@ -10,7 +10,7 @@ cadence="${1:-$here/../build/cadence}"
 [[ -x "$cadence" ]] || cadence="$here/../build/src/cli/cadence"
 [[ -x "$cadence" ]] || { echo "demo: cadence binary not found (pass its path)" >&2; exit 1; }
 mkdir -p out
-# --skeleton: dance on the salsa clip's rig (the other three clips use other joint names and are skipped).
+# No --skeleton: the output uses the rig whose clips hold the most motion beats (the salsa clip
+# cmu_60_01's; it prints the choice), and the three clips on other rigs are skipped with a warning.
 "$cadence" dance "$here/music/dev_hiphop_90.wav" --db "$here/db" --index out/index.json \
-  --skeleton "$here/db/cmu_60_01.bvh" \
   -o out/dance.bvh --plan out/dance.plan.json --report out/report.html --seed 1

@@ -575,6 +575,14 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
               {"blend_window_s", result.blend_window_s},
               {"usable_clips", json::array()},
               {"skipped", result.database.warnings},
+              {"skeleton_choice", result.database.skeleton_choice},
+              {"junction_blend_windows_s", result.blend_windows_s},
+              {"junction_bound", {{"measured", "peak joint acceleration within half the widest blend window / "
+                                               "99th percentile of the used source clips' joint accelerations"},
+                                  {"acceleration_ratio", result.junction_acceleration_ratio},
+                                  {"worst_ratio", result.worst_junction_ratio},
+                                  {"replans", result.replans}}},
+              {"warnings", result.warnings},
               {"total_cost", result.plan.total_cost},
               {"segments", segments},
               {"transitions", transitions}};
@@ -615,6 +623,11 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
     s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
       << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
   s << "\n";
+  if (!result.plan.transitions.empty())
+    s << "junction acceleration at most " << result.worst_junction_ratio << "x the source p99 after " << result.replans
+      << (result.replans == 1 ? " re-plan" : " re-plans") << "; blend windows " << std::setprecision(2)
+      << *std::min_element(result.blend_windows_s.begin(), result.blend_windows_s.end()) << "-" << result.blend_window_s
+      << " s\n";
   return s.str();
 }
 

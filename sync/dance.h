@@ -132,7 +132,8 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
 
 // The plan JSON: music, output, speed band, each segment (source clip, source frames and beats, music
 // beat span and times, speed ratios), each transition (junction beat and time, clips, cost), the
-// skipped clips' warnings, and `alignment_json` (alignment_to_json) when not empty.
+// skipped clips' warnings, the output skeleton's choice, the junction blend windows, the junction bound
+// (acceleration ratio per junction, worst, re-plans), and `alignment_json` (alignment_to_json) when not empty.
 struct PlanJsonContext {
   std::string music_path;
   double music_tempo_bpm = 0.0;
