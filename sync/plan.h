@@ -19,7 +19,11 @@
 //               common slope of the time map that keeps both pieces in the band, so the warp's
 //               instantaneous speed stays inside it too (time_warp.h);
 //   rhythm      skipped_beat_penalty per music beat a 1:2 step leaves without a motion beat, and
-//               extra_beat_penalty per motion beat a 2:1 step puts between music beats;
+//               extra_beat_penalty per motion beat a 2:1 step puts between music beats. A skipped beat
+//               is a certain miss (no motion beat is re-detected there), whereas the beat at a jump
+//               usually keeps its accent, so by default a skipped beat costs as much as a jump into
+//               recently used material with a transition cost of 0.1 body heights: the planner leaves
+//               a beat empty only when no such jump keeps it;
 //   intensity   intensity_weight * |q_music - q_motion| per music beat interval: quantiles (ranks in
 //               [0, 1]) of the music's onset strength at the beat and of the motion energy of the source
 //               interval, so loud beats get energetic motion whatever the units;
@@ -58,7 +62,9 @@ struct PlanOptions {
   double transition_weight = 6.0;   // per unit of transition cost (body heights RMS)
   double jump_penalty = 0.15;       // per jump
   double speed_weight = 1.0;        // per unit of |log r| per beat interval
-  double skipped_beat_penalty = 0.6;  // per music beat left without a motion beat (a 1:2 step)
+  double skipped_beat_penalty = 1.35;  // per music beat left without a motion beat (a 1:2 step): what
+                                       // a jump into recent material with a 0.1 transition costs
+                                       // (jump_penalty + reuse_penalty + transition_weight * 0.1)
   double extra_beat_penalty = 0.1;    // per motion beat played between music beats (a 2:1 step)
   double intensity_weight = 0.3;    // per unit of quantile difference per beat interval
   double reuse_penalty = 0.6;       // per jump into recently used material
