@@ -1,5 +1,6 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
-//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--index FILE]`:
+//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--blend-window-beats 0.75]
+//                [--index FILE]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
 // stale), plans, warps
 // and blends clips so motion beats land on the music's beats (sync/dance.h), writes the BVH and the plan

@@ -236,17 +236,23 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   REQUIRE(unchecked.replans == 0);
   REQUIRE(unchecked.junction_acceleration_ratio.size() == unchecked.plan.transitions.size());
   REQUIRE(unchecked.worst_junction_ratio > 0.0);
-  // A bound just below what the unchecked plan reaches forces at least one re-plan.
+  // A bound just below what the unchecked plan reaches forces at least one re-plan (its junctions are
+  // all near 1x here, so the bound is only just below).
   DanceOptions bounded;
-  bounded.max_junction_acceleration_ratio = 0.95 * unchecked.worst_junction_ratio;
+  bounded.max_junction_acceleration_ratio = 0.99 * unchecked.worst_junction_ratio;
   const DanceResult result = synthesize_dance(select_usable_clips(synthetic_inputs()), music, bounded);
   REQUIRE(result.replans >= 1);
-  if (result.warnings.empty()) {
-    REQUIRE(result.worst_junction_ratio <= bounded.max_junction_acceleration_ratio);
-  } else {
-    REQUIRE(result.replans == bounded.max_replans);
-    REQUIRE_THAT(result.warnings.front(), Catch::Contains("junction bound not met"));
-  }
+  REQUIRE(result.warnings.empty());
+  REQUIRE(result.worst_junction_ratio <= bounded.max_junction_acceleration_ratio);
+  // A bound no plan can meet: the best plan found is kept, with a warning.
+  DanceOptions impossible;
+  impossible.max_junction_acceleration_ratio = 1e-6;
+  impossible.max_replans = 3;
+  const DanceResult kept = synthesize_dance(select_usable_clips(synthetic_inputs()), music, impossible);
+  REQUIRE(kept.replans == 3);
+  REQUIRE(kept.warnings.size() == 1);
+  REQUIRE_THAT(kept.warnings.front(), Catch::Contains("junction bound not met after 3 re-plans"));
+  REQUIRE(kept.motion.frame_count() == unchecked.motion.frame_count());
   // The jump that broke the bound is gone from the graph.
   std::size_t worst = 0;
   for (std::size_t k = 0; k < unchecked.junction_acceleration_ratio.size(); ++k)
