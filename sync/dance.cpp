@@ -358,9 +358,24 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
 
   DanceResult best;
   bool have_best = false;
+  auto finish = [&](DanceResult result) {
+    result.graph = std::move(graph);
+    result.database = std::move(database);
+    return result;
+  };
   for (int attempt = 0;; ++attempt) {
     DanceResult result;
-    result.plan = plan_dance(graph, music, options.plan);
+    try {
+      result.plan = plan_dance(graph, music, options.plan);
+    } catch (const ParameterError&) {
+      throw;
+    } catch (const Error& e) {
+      if (!have_best) throw;
+      // The removed jumps were the last way through: keep the best plan found.
+      best.warnings.push_back("junction bound not met: no plan remains without the offending jumps of " +
+                              std::to_string(attempt) + " plans (" + e.what() + "); kept the best plan");
+      return finish(std::move(best));
+    }
     result.segments = render_segments(database.clips, result.plan, music, options.plan);
     result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
     result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
@@ -397,9 +412,7 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
             << options.max_junction_acceleration_ratio << "x)";
         result.warnings.push_back(msg.str());
       }
-      result.graph = std::move(graph);
-      result.database = std::move(database);
-      return result;
+      return finish(std::move(result));
     }
     // Take the offending jumps out of the graph and plan again.
     for (std::size_t k : offending) {
@@ -452,18 +465,24 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
   } else {
     // The rig (skeleton signature) whose usable clips hold the most motion beats; ties: the first in
     // index order. Its first clip in index order gives the output skeleton.
-    std::map<std::string, std::size_t> seen;
+    // Usable clips are those with the rig's set of joint names: sum the beats per name set first.
+    auto name_set_key = [](std::vector<std::string> joint_names) {
+      std::sort(joint_names.begin(), joint_names.end());
+      std::string key;
+      for (const std::string& n : joint_names) key += n + '\n';
+      return key;
+    };
+    std::map<std::string, std::size_t> beats_per_name_set;
+    for (std::size_t i = 0; i < index.clips.size(); ++i)
+      if (beats[i].size() >= 2) beats_per_name_set[name_set_key(index.clips[i].joint_names)] += beats[i].size();
+    std::set<std::string> seen;
     std::size_t best_beats = 0;
     int rigs = 0;
     for (std::size_t i = 0; i < index.clips.size(); ++i) {
       const motion::ClipAnnotation& clip = index.clips[i];
-      if (beats[i].size() < 2 || seen.count(clip.skeleton_signature) > 0) continue;
-      seen[clip.skeleton_signature] = i;
+      if (beats[i].size() < 2 || !seen.insert(clip.skeleton_signature).second) continue;
       ++rigs;
-      const std::set<std::string> rig(clip.joint_names.begin(), clip.joint_names.end());
-      std::size_t total = 0;
-      for (std::size_t k = 0; k < index.clips.size(); ++k)
-        if (beats[k].size() >= 2 && same_names(index.clips[k].joint_names, rig)) total += beats[k].size();
+      const std::size_t total = beats_per_name_set[name_set_key(clip.joint_names)];
       if (total > best_beats) {
         best_beats = total;
         reference_clip = i;

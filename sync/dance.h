@@ -12,7 +12,8 @@
 // half the widest blend window, as the alignment check measures it) is compared with the 99th
 // percentile of the used source clips' joint accelerations; the jumps of junctions above
 // max_junction_acceleration_ratio times that are removed from the beat graph and the dance is planned
-// again (at most max_replans times; then the plan with the lowest worst ratio is kept, with a warning).
+// again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
+// ratio is kept, with a warning).
 #pragma once
 
 #include <cstdint>

@@ -253,6 +253,13 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   REQUIRE(kept.warnings.size() == 1);
   REQUIRE_THAT(kept.warnings.front(), Catch::Contains("junction bound not met after 3 re-plans"));
   REQUIRE(kept.motion.frame_count() == unchecked.motion.frame_count());
+  // Removing jumps until no path is left: the best plan found is kept too.
+  impossible.max_replans = 100000;
+  impossible.plan.jump_candidates = 2;
+  const DanceResult exhausted = synthesize_dance(select_usable_clips(synthetic_inputs()), music, impossible);
+  REQUIRE(exhausted.warnings.size() == 1);
+  REQUIRE_THAT(exhausted.warnings.front(), Catch::Contains("no plan remains"));
+  REQUIRE(exhausted.motion.frame_count() == unchecked.motion.frame_count());
   // The jump that broke the bound is gone from the graph.
   std::size_t worst = 0;
   for (std::size_t k = 0; k < unchecked.junction_acceleration_ratio.size(); ++k)
