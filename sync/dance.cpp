@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -16,7 +17,9 @@
 #include "motion/bvh.h"
 #include "motion/fk.h"
 #include "motion/skeleton.h"
+#include "sync/alignment.h"
 #include "sync/blend.h"
+#include "sync/metrics.h"
 
 namespace cadence::sync {
 
@@ -27,12 +30,24 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
     db.skeleton = *skeleton;
     reference_name = "the --skeleton file";
   } else {
-    for (const ClipInput& in : inputs)
-      if (in.beat_times_s.size() >= 2) {
-        db.skeleton = in.motion.skeleton;
-        reference_name = in.name;
-        break;
+    // The rig whose clips with 2 beats or more hold the most beats (ties: the rig met first).
+    std::size_t best_beats = 0;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      if (inputs[i].beat_times_s.size() < 2) continue;
+      std::size_t total = 0;
+      bool met_before = false;
+      for (std::size_t k = 0; k < inputs.size(); ++k) {
+        if (inputs[k].beat_times_s.size() < 2 || !same_joint_names(inputs[k].motion.skeleton, inputs[i].motion.skeleton))
+          continue;
+        if (k < i) met_before = true;
+        total += inputs[k].beat_times_s.size();
       }
+      if (!met_before && total > best_beats) {
+        best_beats = total;
+        db.skeleton = inputs[i].motion.skeleton;
+        reference_name = inputs[i].name;
+      }
+    }
   }
   for (ClipInput& in : inputs) {
     if (in.beat_times_s.size() < 2) {
@@ -60,13 +75,27 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
   return db;
 }
 
-double effective_blend_window_s(const MusicBeats& music, const DanceOptions& options) {
-  if (!(options.blend_window_s > 0.0))
+std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
+                                             const MusicBeats& music, const DanceOptions& options) {
+  if (!(options.blend_window_s > 0.0) || !std::isfinite(options.blend_window_s))
     throw ParameterError("dance: blend_window_s=" + std::to_string(options.blend_window_s) + " must be > 0");
-  double shortest = std::numeric_limits<double>::infinity();
-  for (std::size_t j = 1; j < music.beat_times_s.size(); ++j)
-    shortest = std::min(shortest, music.beat_times_s[j] - music.beat_times_s[j - 1]);
-  return std::min(options.blend_window_s, 0.9 * shortest);
+  if (!(options.blend_window_beats >= 0.0) || !std::isfinite(options.blend_window_beats))
+    throw ParameterError("dance: blend_window_beats=" + std::to_string(options.blend_window_beats) + " must be >= 0");
+  // [s of music] / [motion beats] = output time per motion beat of a step
+  auto period = [&](const PlanSegment& seg, std::size_t k) {
+    const double music_s = music.beat_times_s[static_cast<std::size_t>(seg.music_beats[k + 1])] -
+                           music.beat_times_s[static_cast<std::size_t>(seg.music_beats[k])];
+    return music_s / static_cast<double>(seg.source_beats[k + 1] - seg.source_beats[k]);
+  };
+  std::vector<double> windows;
+  for (std::size_t k = 1; k < plan.segments.size() && k < segments.size(); ++k) {
+    const PlanSegment& before = plan.segments[k - 1];
+    const PlanSegment& after = plan.segments[k];
+    const double local = 0.5 * (period(before, before.music_beats.size() - 2) + period(after, 0));
+    const double span = std::min(segments[k - 1].end_s - segments[k - 1].start_s, segments[k].end_s - segments[k].start_s);
+    windows.push_back(std::min(std::max(options.blend_window_s, options.blend_window_beats * local), 0.9 * span));
+  }
+  return windows;
 }
 
 double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options) {
@@ -167,16 +196,28 @@ Eigen::Vector3d root_position_of(const motion::Skeleton& skeleton, const PoseTra
   return track_root_position(skeleton, track, 0);
 }
 
+std::vector<int> used_clips(const DancePlan& plan) {
+  std::vector<int> clips;
+  for (const PlanSegment& seg : plan.segments) clips.push_back(seg.clip);
+  return clips;
+}
+
 }  // namespace
 
 motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const DanceOptions& options) {
+                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                            const DanceOptions& options) {
   const double dt = output_frame_time_s(database, options);
   const int frames = output_frame_count(music, dt);
-  const double half = 0.5 * effective_blend_window_s(music, options);
   const GroundFrame ground = ground_frame(database.up);
   const motion::Skeleton& skeleton = database.skeleton;
   const std::size_t count = segments.size();
+  if (blend_windows_s.size() + 1 != std::max<std::size_t>(count, 1))
+    throw ParameterError("dance: " + std::to_string(blend_windows_s.size()) + " blend windows for " +
+                         std::to_string(count) + " segments");
+  // Half window of the junction at the start of segment i (0 for the first segment and past the last).
+  std::vector<double> half(count + 1, 0.0);
+  for (std::size_t k = 1; k < count; ++k) half[k] = 0.5 * blend_windows_s[k - 1];
 
   // Each segment sampled over its span plus half a window on both sides, then aligned on the ground.
   std::vector<PoseTrack> tracks(count);
@@ -185,8 +226,11 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   for (std::size_t i = 0; i < count; ++i) {
     const RenderedSegment& seg = segments[i];
     const motion::Motion& clip = database.clips[static_cast<std::size_t>(plan.segments[i].clip)].motion;
-    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s - half, dt) - 1e-9)), 0, frames - 1);
-    const int fb = std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + half, dt) + 1e-9)), fa, frames - 1);
+    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s - half[i], dt) - 1e-9)), 0, frames - 1);
+    // The last segment runs to the last frame, which may lie up to a frame past the music's end.
+    const int fb = i + 1 == count ? frames - 1
+                                  : std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + half[i + 1], dt) + 1e-9)),
+                                               fa, frames - 1);
     std::vector<double> times;
     for (int f = fa; f <= fb; ++f) times.push_back(map_time(seg.map, frames_to_seconds(f, dt)));
     first_frame[i] = fa;
@@ -215,12 +259,12 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
     // Blend partner: the previous segment just after a junction, the next one just before.
     std::size_t a = i, b = i;
     double w = 0.0;
-    if (i > 0 && t < segments[i].start_s + half) {
+    if (i > 0 && t < segments[i].start_s + half[i]) {
       a = i - 1;
-      w = blend_weight((t - (segments[i].start_s - half)) / (2.0 * half));
-    } else if (i + 1 < count && t >= segments[i].end_s - half) {
+      w = blend_weight((t - (segments[i].start_s - half[i])) / (2.0 * half[i]));
+    } else if (i + 1 < count && t >= segments[i].end_s - half[i + 1]) {
       b = i + 1;
-      w = blend_weight((t - (segments[i].end_s - half)) / (2.0 * half));
+      w = blend_weight((t - (segments[i].end_s - half[i + 1])) / (2.0 * half[i + 1]));
     }
     const int fa = f - first_frame[a], fb = f - first_frame[b];
     if (a == b || w <= 0.0 || w >= 1.0) {
@@ -264,8 +308,8 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
     };
     for (std::size_t k = 1; k < count; ++k) {
       const double junction = segments[k].start_s;
-      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction - half, dt))));
-      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + half, dt))));
+      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction - half[k], dt))));
+      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + half[k], dt))));
       if (fb < fa) continue;
       const int clip_a = plan.segments[k - 1].clip, clip_b = plan.segments[k].clip;
       const auto& ca = contacts_of(clip_a);
@@ -289,20 +333,102 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
 }
 
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options) {
-  DanceResult result;
+  if (!(options.max_junction_acceleration_ratio >= 0.0) || options.max_replans < 0)
+    throw ParameterError("dance: max_junction_acceleration_ratio must be >= 0 and max_replans >= 0");
   const GroundFrame ground = ground_frame(database.up);
   std::vector<BeatFeatures> features;
   features.reserve(database.clips.size());
   for (const BeatClip& clip : database.clips)
     features.push_back(compute_beat_features(clip, ground, database.body_height, options.features));
-  result.graph = build_beat_graph(database.clips, features, options.plan);
-  result.plan = plan_dance(result.graph, music, options.plan);
-  result.segments = render_segments(database.clips, result.plan, music, options.plan);
-  result.blend_window_s = effective_blend_window_s(music, options);
-  for (std::size_t i = 1; i < result.segments.size(); ++i) result.junction_times_s.push_back(result.segments[i].start_s);
-  result.motion = render_dance(database, result.plan, music, result.segments, options);
-  result.database = std::move(database);
-  return result;
+  BeatGraph graph = build_beat_graph(database.clips, features, options.plan);
+
+  // The source side of the junction bound: every point acceleration of each clip a plan uses (cached).
+  std::map<int, std::vector<double>> accelerations;
+  auto source_p99 = [&](const DancePlan& plan) {
+    std::vector<double> values;
+    const std::vector<int> used = used_clips(plan);
+    for (int c : std::set<int>(used.begin(), used.end())) {
+      auto it = accelerations.find(c);
+      if (it == accelerations.end())
+        it = accelerations.emplace(c, source_accelerations(database.clips[static_cast<std::size_t>(c)].motion)).first;
+      values.insert(values.end(), it->second.begin(), it->second.end());
+    }
+    return values.empty() ? 0.0 : percentile(std::move(values), 99.0);
+  };
+
+  DanceResult best;
+  bool have_best = false;
+  auto finish = [&](DanceResult result) {
+    result.graph = std::move(graph);
+    result.database = std::move(database);
+    return result;
+  };
+  for (int attempt = 0;; ++attempt) {
+    DanceResult result;
+    try {
+      result.plan = plan_dance(graph, music, options.plan);
+    } catch (const ParameterError&) {
+      throw;
+    } catch (const Error& e) {
+      if (!have_best) throw;
+      // The removed jumps were the last way through: keep the best plan found.
+      best.warnings.push_back("junction bound not met: no plan remains without the offending jumps of " +
+                              std::to_string(attempt) + " plans (" + e.what() + "); kept the best plan");
+      return finish(std::move(best));
+    }
+    result.segments = render_segments(database.clips, result.plan, music, options.plan);
+    result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
+    result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
+    for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
+    for (std::size_t i = 1; i < result.segments.size(); ++i) result.junction_times_s.push_back(result.segments[i].start_s);
+    result.motion = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+    result.replans = attempt;
+
+    // Measured as the alignment check measures the written BVH: peaks within half the widest window.
+    std::vector<std::size_t> offending;
+    if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
+      const double p99 = source_p99(result.plan);
+      const JunctionAcceleration j =
+          measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
+                                        result.junction_times_s, 0.5 * result.blend_window_s);
+      for (std::size_t k = 0; k < j.peak_per_junction.size(); ++k) {
+        const double ratio = p99 > 0.0 ? j.peak_per_junction[k] / p99 : 0.0;
+        result.junction_acceleration_ratio.push_back(ratio);
+        if (std::isfinite(ratio)) result.worst_junction_ratio = std::max(result.worst_junction_ratio, ratio);
+        if (options.max_junction_acceleration_ratio > 0.0 && ratio > options.max_junction_acceleration_ratio)
+          offending.push_back(k);
+      }
+    }
+    const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
+    if (offending.empty() || attempt >= options.max_replans) {
+      if (!offending.empty()) {
+        if (!better) {
+          best.replans = attempt;
+          result = std::move(best);
+        }
+        std::ostringstream msg;
+        msg << std::fixed << std::setprecision(2) << "junction bound not met after " << attempt
+            << " re-plans: worst junction " << result.worst_junction_ratio << "x the source p99 acceleration (bound "
+            << options.max_junction_acceleration_ratio << "x)";
+        result.warnings.push_back(msg.str());
+      }
+      return finish(std::move(result));
+    }
+    // Take the offending jumps out of the graph and plan again.
+    for (std::size_t k : offending) {
+      const PlanSegment& from = result.plan.segments[k];
+      const PlanSegment& to = result.plan.segments[k + 1];
+      const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
+      const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
+      std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(s)];
+      jumps.erase(std::remove_if(jumps.begin(), jumps.end(), [t](const BeatGraph::Jump& x) { return x.target == t; }),
+                  jumps.end());
+    }
+    if (better) {
+      best = std::move(result);
+      have_best = true;
+    }
+  }
 }
 
 }  // namespace cadence::sync
@@ -324,35 +450,70 @@ std::vector<double> planning_beats(const motion::MotionBeats& beats, double fram
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
                                 const motion::Skeleton* skeleton) {
   // Decide usability from the index (names) before reading any file.
-  std::vector<std::string> reference_names;
+  std::vector<std::vector<double>> beats(index.clips.size());
+  for (std::size_t i = 0; i < index.clips.size(); ++i)
+    if (index.clips[i].error.empty()) beats[i] = planning_beats(index.clips[i].beats, index.clips[i].frame_time_s);
+  auto same_names = [](const std::vector<std::string>& a, const std::set<std::string>& names) {
+    return a.size() == names.size() && std::all_of(a.begin(), a.end(), [&](const std::string& n) { return names.count(n) > 0; });
+  };
+  std::set<std::string> names;
   std::string reference = "the --skeleton file";
+  std::string choice;
+  std::size_t reference_clip = index.clips.size();
   if (skeleton != nullptr) {
-    reference_names = skeleton->names;
+    names.insert(skeleton->names.begin(), skeleton->names.end());
   } else {
-    for (const motion::ClipAnnotation& clip : index.clips)
-      if (clip.error.empty() && planning_beats(clip.beats, clip.frame_time_s).size() >= 2) {
-        reference_names = clip.joint_names;
-        reference = clip.path;
-        break;
+    // The rig (skeleton signature) whose usable clips hold the most motion beats; ties: the first in
+    // index order. Its first clip in index order gives the output skeleton.
+    // Usable clips are those with the rig's set of joint names: sum the beats per name set first.
+    auto name_set_key = [](std::vector<std::string> joint_names) {
+      std::sort(joint_names.begin(), joint_names.end());
+      std::string key;
+      for (const std::string& n : joint_names) key += n + '\n';
+      return key;
+    };
+    std::map<std::string, std::size_t> beats_per_name_set;
+    for (std::size_t i = 0; i < index.clips.size(); ++i)
+      if (beats[i].size() >= 2) beats_per_name_set[name_set_key(index.clips[i].joint_names)] += beats[i].size();
+    std::set<std::string> seen;
+    std::size_t best_beats = 0;
+    int rigs = 0;
+    for (std::size_t i = 0; i < index.clips.size(); ++i) {
+      const motion::ClipAnnotation& clip = index.clips[i];
+      if (beats[i].size() < 2 || !seen.insert(clip.skeleton_signature).second) continue;
+      ++rigs;
+      const std::size_t total = beats_per_name_set[name_set_key(clip.joint_names)];
+      if (total > best_beats) {
+        best_beats = total;
+        reference_clip = i;
       }
+    }
+    if (reference_clip < index.clips.size()) {
+      const motion::ClipAnnotation& clip = index.clips[reference_clip];
+      names.insert(clip.joint_names.begin(), clip.joint_names.end());
+      reference = clip.path;
+      std::ostringstream msg;
+      msg << "output skeleton: the rig of " << clip.path << " (" << clip.joint_names.size() << " joints), whose usable clips hold "
+          << best_beats << " motion beats, the most of " << rigs << (rigs == 1 ? " rig" : " rigs")
+          << " (--skeleton picks another)";
+      choice = msg.str();
+    }
   }
-  const std::set<std::string> names(reference_names.begin(), reference_names.end());
   std::vector<std::string> warnings;
   std::vector<ClipInput> inputs;
-  for (const motion::ClipAnnotation& clip : index.clips) {
+  std::optional<motion::Skeleton> reference_skeleton;
+  for (std::size_t i = 0; i < index.clips.size(); ++i) {
+    const motion::ClipAnnotation& clip = index.clips[i];
     if (!clip.error.empty()) {
       warnings.push_back(clip.path + ": skipped, annotation failed: " + clip.error);
       continue;
     }
-    const std::vector<double> beat_times = planning_beats(clip.beats, clip.frame_time_s);
+    const std::vector<double>& beat_times = beats[i];
     if (beat_times.size() < 2) {
       warnings.push_back(clip.path + ": skipped, only " + std::to_string(beat_times.size()) + " motion beats");
       continue;
     }
-    const bool same = clip.joint_names.size() == reference_names.size() &&
-                      std::all_of(clip.joint_names.begin(), clip.joint_names.end(),
-                                  [&](const std::string& n) { return names.count(n) > 0; });
-    if (!same) {
+    if (!same_names(clip.joint_names, names)) {
       warnings.push_back(clip.path + ": skipped, its joint names differ from the output skeleton's (" + reference + ")");
       continue;
     }
@@ -361,11 +522,14 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
     in.motion = motion::read_bvh(directory / clip.path);
     in.beat_times_s = beat_times;
     if (beat_times == clip.beats.beat_times_s) in.energy_per_beat = clip.beats.energy_per_beat;
+    if (i == reference_clip) reference_skeleton = in.motion.skeleton;
     inputs.push_back(std::move(in));
   }
+  if (skeleton == nullptr && reference_skeleton) skeleton = &*reference_skeleton;
   ClipDatabase db = select_usable_clips(std::move(inputs), skeleton);
   warnings.insert(warnings.end(), db.warnings.begin(), db.warnings.end());
   db.warnings = std::move(warnings);
+  db.skeleton_choice = choice;
   return db;
 }
 
@@ -430,6 +594,14 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
               {"blend_window_s", result.blend_window_s},
               {"usable_clips", json::array()},
               {"skipped", result.database.warnings},
+              {"skeleton_choice", result.database.skeleton_choice},
+              {"junction_blend_windows_s", result.blend_windows_s},
+              {"junction_bound", {{"measured", "peak joint acceleration within half the widest blend window / "
+                                               "99th percentile of the used source clips' joint accelerations"},
+                                  {"acceleration_ratio", result.junction_acceleration_ratio},
+                                  {"worst_ratio", result.worst_junction_ratio},
+                                  {"replans", result.replans}}},
+              {"warnings", result.warnings},
               {"total_cost", result.plan.total_cost},
               {"segments", segments},
               {"transitions", transitions}};
@@ -470,6 +642,11 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
     s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
       << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
   s << "\n";
+  if (!result.plan.transitions.empty())
+    s << "junction acceleration at most " << result.worst_junction_ratio << "x the source p99 after " << result.replans
+      << (result.replans == 1 ? " re-plan" : " re-plans") << "; blend windows " << std::setprecision(2)
+      << *std::min_element(result.blend_windows_s.begin(), result.blend_windows_s.end()) << "-" << result.blend_window_s
+      << " s\n";
   return s.str();
 }
 

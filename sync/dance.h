@@ -5,8 +5,15 @@
 // motion beat time), clamped to the clip (a clip that runs out holds its pose; the planner charges for
 // that); the first segment is played from the music start, the last to the music end, by linear
 // extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
-// and mixed with it over blend_window_s centred on the junction; planted feet are pinned during the
-// mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+// and mixed with it over a window centred on the junction (junction_blend_windows_s); planted feet are
+// pinned during the mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+//
+// Junction bound: after rendering, each junction's peak joint acceleration (max over points within
+// half the widest blend window, as the alignment check measures it) is compared with the 99th
+// percentile of the used source clips' joint accelerations; the jumps of junctions above
+// max_junction_acceleration_ratio times that are removed from the beat graph and the dance is planned
+// again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
+// ratio is kept, with a warning).
 #pragma once
 
 #include <cstdint>
@@ -36,11 +43,13 @@ struct ClipDatabase {
   double body_height = 0.0;             // its rest height along up, file units
   std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
   std::vector<std::string> warnings;    // one per skipped clip, naming it and why
+  std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)
 };
 
-// Keeps the clips whose joint names match the output skeleton (`skeleton`, or when null the first clip
-// with at least 2 beats) and that have at least 2 motion beats; the rest are skipped with a warning.
-// Throws Error when no clip is usable.
+// Keeps the clips whose joint names match the output skeleton and that have at least 2 motion beats;
+// the rest are skipped with a warning. The output skeleton is `skeleton`, or when null that of the rig
+// (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
+// met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
 
 // The motion beats the planner uses for a clip: every extremum the detector found (coarse_beat_frames,
@@ -49,23 +58,27 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
 // planner more ways to meet the speed bound.
 std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s);
 
-// The usable clips of an annotated directory: clips whose index entry failed, has fewer than 2 beats
-// or other joint names than the output skeleton (`skeleton`, else the first clip with 2 beats) are
-// skipped with a warning without being read; the others are read (motion::read_bvh) with their
-// planning_beats (energy per beat recomputed for them). Throws IoError / ParseError from reading, Error when no
-// clip is usable.
+// The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
+// (skeleton_signature in the index) whose usable clips - index entries without error, with at least 2
+// planning beats and the rig's joint names - hold the most planning beats (ties: the rig met first in
+// index order), taken from its first clip in index order; the choice is described in skeleton_choice.
+// Clips whose entry failed, with fewer than 2 beats or other joint names are skipped with a warning
+// without being read; the others are read (motion::read_bvh) with their planning_beats (energy per beat
+// recomputed for them). Throws IoError / ParseError from reading, Error when no clip is usable.
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
                                 const motion::Skeleton* skeleton = nullptr);
 
 struct DanceOptions {
   PlanOptions plan;
   FeatureOptions features;
-  double blend_window_s = 0.3;          // junction blend window, s, > 0 (shrunk to 0.9 of the shortest
-                                        // adjacent beat interval when the music is faster)
+  double blend_window_s = 0.3;          // shortest junction blend window, s, > 0 (see junction_blend_windows_s)
+  double blend_window_beats = 0.75;     // the window is at least this many local motion-beat periods, >= 0
   double frame_time_s = 0.0;            // output frame time, s; 0: the first usable clip's
   bool pin_feet = true;
   double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...
   double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
+  double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
+  int max_replans = 40;                 // re-plans allowed to meet it, >= 0
 };
 
 struct RenderedSegment {
@@ -83,7 +96,12 @@ struct DanceResult {
   DancePlan plan;
   std::vector<RenderedSegment> segments;
   std::vector<double> junction_times_s;  // one per transition
-  double blend_window_s = 0.0;           // as used
+  std::vector<double> blend_windows_s;   // one per transition, as used
+  double blend_window_s = 0.0;           // the widest of them (without transitions: blend_window_s)
+  std::vector<double> junction_acceleration_ratio;  // per transition: peak / source p99 (see above)
+  double worst_junction_ratio = 0.0;     // their max
+  int replans = 0;                       // plans made again to meet the junction bound
+  std::vector<std::string> warnings;     // e.g. the bound could not be met
   motion::Motion motion;                 // the dance, on database.skeleton
 };
 
@@ -91,10 +109,20 @@ struct DanceResult {
 std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips, const DancePlan& plan,
                                              const MusicBeats& music, const PlanOptions& options);
 motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const DanceOptions& options);
+                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                            const DanceOptions& options);
 
-// The blend window actually used: blend_window_s, shrunk to 0.9 of the shortest music beat interval.
-double effective_blend_window_s(const MusicBeats& music, const DanceOptions& options);
+// The blend window of each junction (one per transition), s: the longer of blend_window_s and
+// blend_window_beats local motion-beat periods (the output time one source beat takes at the junction:
+// the mean over the last step of the segment before and the first step of the one after; a 1:2 step's
+// period is two music beats, a 2:1 step's half of one), but at most 0.9 of the shorter of the two
+// segments' spans, so neighbouring windows never overlap. A window short against the motion's beat
+// period bends the pose difference of the junction into the beat itself (the mix adds the pose
+// difference times the weight's slope, largest at the junction beat), which moves or erases the accent
+// there; scaling it with the period keeps that bend as gentle, relative to the beat, at every tempo.
+// Throws ParameterError for bad options.
+std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
+                                             const MusicBeats& music, const DanceOptions& options);
 
 // Output frame time and frame count covering [0, music end]: ceil(duration / dt) + 1 frames.
 double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options);
@@ -105,7 +133,8 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
 
 // The plan JSON: music, output, speed band, each segment (source clip, source frames and beats, music
 // beat span and times, speed ratios), each transition (junction beat and time, clips, cost), the
-// skipped clips' warnings, and `alignment_json` (alignment_to_json) when not empty.
+// skipped clips' warnings, the output skeleton's choice, the junction blend windows, the junction bound
+// (acceleration ratio per junction, worst, re-plans), and `alignment_json` (alignment_to_json) when not empty.
 struct PlanJsonContext {
   std::string music_path;
   double music_tempo_bpm = 0.0;
