@@ -1,6 +1,7 @@
 #include "sync/dance.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -69,8 +70,21 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
   if (db.clips.empty())
     throw Error("no usable clips: the database has no clip with at least 2 motion beats" +
                 std::string(skeleton != nullptr ? " whose joint names match the --skeleton file" : ""));
-  db.up = motion::guess_up_axis(db.skeleton);
-  db.body_height = motion::rest_height(db.skeleton, db.up);
+  // The up axis of the animation, by vote over the usable clips (ties: the first clip's): many rigs stand
+  // Y-up at rest and are turned Z-up by their root channels (the shared 22-joint refits), so the rest
+  // pose's axis would turn segments about a horizontal axis and make the character climb. The body
+  // height is the rest pose's extent along the rest pose's own up axis.
+  std::array<int, 3> votes{};
+  motion::Axis first_up = motion::Axis::Y;
+  for (std::size_t c = 0; c < db.clips.size(); ++c) {
+    const motion::Axis up = motion::guess_world_up_axis(db.clips[c].motion);
+    if (c == 0) first_up = up;
+    ++votes[static_cast<std::size_t>(up)];
+  }
+  db.up = first_up;
+  for (int a = 0; a < 3; ++a)
+    if (votes[static_cast<std::size_t>(a)] > votes[static_cast<std::size_t>(db.up)]) db.up = static_cast<motion::Axis>(a);
+  db.body_height = motion::rest_height(db.skeleton, motion::guess_up_axis(db.skeleton));
   if (!(db.body_height > 0.0)) db.body_height = 1.0;
   return db;
 }
@@ -297,7 +311,7 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   motion::Motion result = poses_to_motion(skeleton, out, dt);
 
   if (options.pin_feet && count > 1) {
-    const std::vector<int> feet = lowest_end_sites(skeleton, database.up);
+    const std::vector<int> feet = lowest_end_sites(skeleton, motion::guess_up_axis(skeleton));  // rest pose: its own up
     std::map<int, std::vector<std::vector<bool>>> contacts;  // per clip used at a junction
     auto contacts_of = [&](int clip) -> const std::vector<std::vector<bool>>& {
       auto it = contacts.find(clip);

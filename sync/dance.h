@@ -39,8 +39,8 @@ struct ClipInput {
 
 struct ClipDatabase {
   motion::Skeleton skeleton;            // the output skeleton
-  motion::Axis up = motion::Axis::Y;    // its up axis (motion::guess_up_axis)
-  double body_height = 0.0;             // its rest height along up, file units
+  motion::Axis up = motion::Axis::Y;    // the animation's up axis (motion::guess_world_up_axis, clips' vote)
+  double body_height = 0.0;             // rest height along the rest pose's up axis, file units
   std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
   std::vector<std::string> warnings;    // one per skipped clip, naming it and why
   std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)

@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
+#include <numbers>
 #include <cmath>
 #include <set>
 
@@ -281,4 +283,41 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   check_options.junction_window_s = 0.5 * result.blend_window_s;
   const AlignmentCheck check = check_alignment(inputs, check_options);
   REQUIRE(check.worst_junction_ratio == Approx(result.worst_junction_ratio).epsilon(1e-9));
+}
+
+TEST_CASE("a rig standing Y-up at rest but Z-up in its animation dances on the ground", "[sync][dance]") {
+  // The shared 22-joint refits are like this: the root's rotation turns a Y-up rest pose Z-up. The
+  // synthesizer must move segments along the animation's ground plane and turn them about its vertical;
+  // with the rest pose's axis it turned them about a horizontal axis and the character climbed.
+  std::vector<ClipInput> inputs = synthetic_inputs();
+  inputs.pop_back();  // the other rig
+  const Eigen::Matrix3d to_z_up = Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  double source_low = 1e300, source_high = -1e300;
+  for (ClipInput& in : inputs) {
+    motion::Motion& m = in.motion;
+    const motion::EulerOrder order = motion::joint_euler_order(m.skeleton, 0);
+    const std::array<int, 3> columns = motion::rotation_columns(m.skeleton, 0);
+    for (int f = 0; f < m.frame_count(); ++f) {
+      Eigen::Vector3d angles;
+      for (int a = 0; a < 3; ++a) angles[a] = m.channels(f, columns[static_cast<std::size_t>(a)]);
+      const Eigen::Vector3d turned = motion::matrix_to_euler(order, to_z_up * motion::euler_to_matrix(order, angles));
+      for (int a = 0; a < 3; ++a) m.channels(f, columns[static_cast<std::size_t>(a)]) = turned[a];
+      const Eigen::Vector3d p = to_z_up * Eigen::Vector3d(m.channels(f, 0), m.channels(f, 1), m.channels(f, 2));
+      for (int a = 0; a < 3; ++a) m.channels(f, a) = p[a];
+      source_low = std::min(source_low, p.z());
+      source_high = std::max(source_high, p.z());
+    }
+    REQUIRE(motion::guess_world_up_axis(m) == motion::Axis::Z);
+  }
+  const ClipDatabase db = select_usable_clips(std::move(inputs));
+  REQUIRE(motion::guess_up_axis(db.skeleton) == motion::Axis::Y);  // the rest pose
+  REQUIRE(db.up == motion::Axis::Z);                               // the animation
+  const DanceResult result = synthesize_dance(db, synthetic_music(0.52, 36));
+  REQUIRE(result.plan.segments.size() >= 3);
+  for (int f = 0; f < result.motion.frame_count(); ++f) {
+    const double height = result.motion.channels(f, 2);
+    INFO("frame " << f << " root height " << height << ", sources " << source_low << ".." << source_high);
+    REQUIRE(height >= source_low - 0.1 * db.body_height);
+    REQUIRE(height <= source_high + 0.1 * db.body_height);
+  }
 }

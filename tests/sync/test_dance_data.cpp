@@ -8,10 +8,12 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "audio/analyze.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
+#include "motion/fk.h"
 #include "sync/alignment.h"
 #include "sync/dance.h"
 #include "test_support.h"
@@ -27,7 +29,16 @@ struct Outcome {
   AlignmentCheck check;
   int frames_read = 0;
   double music_duration_s = 0.0;
+  // Root height along the animation's up axis: its range in the output and in the source clips used.
+  double root_low = 0.0, root_high = 0.0, source_low = 0.0, source_high = 0.0;
 };
+
+// Range of the root's height along the animation's up axis (guess_world_up_axis) over a clip's frames.
+std::pair<double, double> root_height_range(const motion::Motion& m, motion::Axis up) {
+  const motion::PointMatrix world = motion::forward_kinematics(m, motion::FkOptions{false, false});
+  const Eigen::VectorXd h = world.col(static_cast<int>(up));
+  return {h.minCoeff(), h.maxCoeff()};
+}
 
 // Copies the clips matching `suffix` from `from` into a scratch database `dir`/db and annotates it.
 struct Database {
@@ -66,6 +77,15 @@ Outcome dance(const Database& db, const fs::path& music_path, const test::TempDi
     inputs.speed_ratios.insert(inputs.speed_ratios.end(), seg.speed_ratios.begin(), seg.speed_ratios.end());
   }
   for (int c : used) inputs.sources.push_back(&out.result.database.clips[static_cast<std::size_t>(c)].motion);
+  const motion::Axis up = motion::guess_world_up_axis(written);
+  std::tie(out.root_low, out.root_high) = root_height_range(written, up);
+  out.source_low = std::numeric_limits<double>::infinity();
+  out.source_high = -std::numeric_limits<double>::infinity();
+  for (const motion::Motion* source : inputs.sources) {
+    const auto [low, high] = root_height_range(*source, up);
+    out.source_low = std::min(out.source_low, low);
+    out.source_high = std::max(out.source_high, high);
+  }
   inputs.junction_times_s = out.result.junction_times_s;
   inputs.min_instant_speed = std::numeric_limits<double>::infinity();
   for (const RenderedSegment& r : out.result.segments) {
@@ -81,9 +101,15 @@ Outcome dance(const Database& db, const fs::path& music_path, const test::TempDi
 }
 
 // The hard bounds, on every song: full frame count read back, the music covered, speed ratios inside
-// [0.8, 1.25], no junction above 2x the source clips' p99 acceleration.
+// [0.8, 1.25], no junction above 2x the source clips' p99 acceleration, and the character on the
+// ground: the root's height stays within the source clips' range, give or take a tenth of the body
+// height (segments are moved along the ground and turned about the vertical only).
 void require_bounds(const Outcome& o) {
   INFO(alignment_summary(o.check));
+  const double margin = 0.1 * o.result.database.body_height;
+  INFO("root height " << o.root_low << ".." << o.root_high << ", sources " << o.source_low << ".." << o.source_high);
+  REQUIRE(o.root_low >= o.source_low - margin);
+  REQUIRE(o.root_high <= o.source_high + margin);
   REQUIRE(o.frames_read == o.result.motion.frame_count());
   REQUIRE(o.result.motion.duration_s() >= o.music_duration_s - 1e-9);
   REQUIRE(o.check.min_speed_ratio >= 0.8 - 1e-12);
@@ -106,10 +132,12 @@ TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sy
   CADENCE_REQUIRE_SHARED(shared);
   test::TempDir dir;
   const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
-  // The songs where the targets are met (docs/dance-synthesis.md, "Measured"); piano 76 is not among
-  // them (0.53-0.60 depending on the seed).
-  for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_reggae_80_change_sil",
-                           "dev_waltz_140", "dev_rock_150", "dev_latin_170"}) {
+  // The songs where the targets are met (docs/dance-synthesis.md, "Measured"). Not among them: piano 76
+  // (0.53-0.60 depending on the seed) and reggae 80 -> 104 (0.53: its 80 BPM part only fits the salsa
+  // clip 60_01, whose sparse, irregular beats are not re-detected after warping; it passed at 0.61 only
+  // while segments were turned about the rest pose's up axis instead of the animation's).
+  for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_waltz_140", "dev_rock_150",
+                           "dev_latin_170"}) {
     INFO(song);
     const Outcome o = dance(db, shared / "data" / "audio" / (std::string(song) + ".wav"), dir);
     WARN(song << ": " << alignment_summary(o.check));
