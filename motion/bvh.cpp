@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -29,6 +30,45 @@ std::string quote(std::string_view token) {
   for (char c : token.substr(0, kMaxShown)) out += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
   if (token.size() > kMaxShown) out += "...";
   return out + "'";
+}
+
+// Exact fast path for the numbers BVH exporters write: -?DIGITS(.DIGITS)? followed by whitespace or
+// the end, with a mantissa m < 2^53 and at most 22 decimals. Then m and 10^decimals are both exact
+// doubles and one IEEE division rounds m / 10^decimals correctly (Clinger 1990), so the value is
+// bit-identical to std::from_chars. Returns the end of the number in out_value, or nullptr when the
+// token is anything else (the caller then asks std::from_chars, which also reports the errors).
+const char* read_plain_decimal(const char* p, const char* end, double& out_value) {
+  static constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                            1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                            1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  constexpr int kMaxDigits = 19;  // 10^19 - 1 < 2^64: the mantissa cannot overflow
+  constexpr std::uint64_t kMaxExact = std::uint64_t{1} << 53;
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t mantissa = 0;
+  const char* q = p;
+  while (q < end && static_cast<unsigned char>(*q - '0') < 10) {
+    mantissa = 10 * mantissa + static_cast<unsigned>(*q - '0');
+    ++q;
+  }
+  int digits = static_cast<int>(q - p);
+  if (digits == 0) return nullptr;
+  int decimals = 0;
+  if (q < end && *q == '.') {
+    const char* fraction = ++q;
+    while (q < end && static_cast<unsigned char>(*q - '0') < 10) {
+      mantissa = 10 * mantissa + static_cast<unsigned>(*q - '0');
+      ++q;
+    }
+    decimals = static_cast<int>(q - fraction);
+    if (decimals == 0) return nullptr;
+    digits += decimals;
+  }
+  if (digits > kMaxDigits || decimals > 22 || mantissa > kMaxExact) return nullptr;
+  if (q < end && !is_space(*q)) return nullptr;
+  const double magnitude = static_cast<double>(mantissa) / kPowersOfTen[decimals];
+  out_value = negative ? -magnitude : magnitude;
+  return q;
 }
 
 // A cursor over the whole file buffer that knows its 1-based line number.
@@ -115,7 +155,8 @@ public:
   }
 
   // Frame lines: parse the numbers of one line into out (at most `expected`), returning how many the
-  // line holds. Advances past the newline. Hot loop of the reader.
+  // line holds. Advances past the newline. Hot loop of the reader: plain decimals take the exact fast
+  // path of read_plain_decimal; anything else (exponents, long mantissas, bad tokens) goes to from_chars.
   std::size_t read_frame_line(double* out, std::size_t expected, const double* scale) {
     std::size_t count = 0;
     last_line_ = line_;
@@ -127,15 +168,19 @@ public:
       const char* token_start = p;
       const char* first = (*p == '+') ? p + 1 : p;
       double value = 0.0;
-      const auto [stop, ec] = std::from_chars(first, end, value);
-      if (ec != std::errc() || (stop < end && !is_space(*stop)) || !std::isfinite(value)) {
-        const char* token_end = token_start;
-        while (token_end < end && !is_space(*token_end)) ++token_end;
-        pos_ = static_cast<std::size_t>(token_start - text_.data());
-        const std::string_view token(token_start, static_cast<std::size_t>(token_end - token_start));
-        if (ec == std::errc() && !std::isfinite(value)) fail("expected a finite number, found " + quote(token));
-        if (ec == std::errc::result_out_of_range) fail("expected a number, found out-of-range " + quote(token));
-        fail("expected a number, found " + quote(token));
+      const char* stop = read_plain_decimal(first, end, value);
+      if (stop == nullptr) {
+        const auto [from_chars_stop, ec] = std::from_chars(first, end, value);
+        stop = from_chars_stop;
+        if (ec != std::errc() || (stop < end && !is_space(*stop)) || !std::isfinite(value)) {
+          const char* token_end = token_start;
+          while (token_end < end && !is_space(*token_end)) ++token_end;
+          pos_ = static_cast<std::size_t>(token_start - text_.data());
+          const std::string_view token(token_start, static_cast<std::size_t>(token_end - token_start));
+          if (ec == std::errc() && !std::isfinite(value)) fail("expected a finite number, found " + quote(token));
+          if (ec == std::errc::result_out_of_range) fail("expected a number, found out-of-range " + quote(token));
+          fail("expected a number, found " + quote(token));
+        }
       }
       if (count < expected) out[count] = value * scale[count];
       ++count;

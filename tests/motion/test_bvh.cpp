@@ -1,8 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -83,6 +86,44 @@ TEST_CASE("reads a 3-channel root and a joint with CHANNELS 0", "[motion][bvh]")
   CHECK(p(1, 4) == Approx(1.0).margin(1e-12));
   CHECK(p(1, 6) == Approx(-2.0).margin(1e-12));  // End Site: Rz90 (1,0,0) = (0,1,0)
   CHECK(p(1, 7) == Approx(2.0));
+}
+
+TEST_CASE("frame values are bit-identical to std::from_chars for every number spelling", "[motion][bvh]") {
+  // The reader has an exact fast path for plain decimals; it must agree with from_chars to the bit on
+  // the spellings it takes (any count of decimals, leading zeros, signs, -0) and hand the rest
+  // (exponents, mantissas beyond 2^53 or 19 digits, more than 22 decimals, "1.", ".5") to from_chars.
+  std::vector<std::string> tokens = {"0",        "-0",        "-0.000000", "+1.5",    "007.50",  "1.",
+                                     ".5",       "-.25",      "1e3",       "-2.5E-7", "123456789012345678",
+                                     "9007199254740992", "9007199254740993", "9007199254740993.0",
+                                     "12345678901234567890.5", "0.1234567890123456789012345",
+                                     "1.0000000000000000000001", "0.0000000000000000000001", "179.999999",
+                                     "-180.000000", "1e-320", "0.30000000000000004"};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> value(-400.0, 400.0);
+  std::uniform_int_distribution<int> decimals(0, 17);
+  char buffer[64];
+  for (int i = 0; i < 3000; ++i) {
+    const double v = i % 3 == 0 ? value(rng) * 1e-3 : value(rng);
+    const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::fixed, decimals(rng));
+    REQUIRE(ec == std::errc());
+    tokens.emplace_back(buffer, end);
+  }
+  while (tokens.size() % 3 != 0) tokens.emplace_back("1");
+  std::string text =
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n}\nMOTION\nFrames: " +
+      std::to_string(tokens.size() / 3) + "\nFrame Time: 0.01\n";
+  for (std::size_t t = 0; t < tokens.size(); ++t) text += tokens[t] + (t % 3 == 2 ? "\n" : (t % 2 ? "\t" : " "));
+  const Motion m = parse_bvh(text, "spellings.bvh");
+  REQUIRE(m.channels.size() == static_cast<Eigen::Index>(tokens.size()));
+  for (std::size_t t = 0; t < tokens.size(); ++t) {
+    const std::string& token = tokens[t];
+    const char* first = token.data() + (token[0] == '+' ? 1 : 0);
+    double expected = 0.0;
+    REQUIRE(std::from_chars(first, token.data() + token.size(), expected).ec == std::errc());
+    const double got = m.channels.data()[t];
+    INFO(token);
+    CHECK(std::memcmp(&got, &expected, sizeof got) == 0);
+  }
 }
 
 TEST_CASE("a tab after Frames: is accepted", "[motion][bvh]") {
