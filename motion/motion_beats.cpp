@@ -143,72 +143,145 @@ std::vector<Extremum> find_extrema(const VectorXd& y, double delta, double frame
   return out;
 }
 
-// Orthonormalizes the columns of v in place (modified Gram-Schmidt); a column that vanishes is replaced
-// by `fallback`'s column, re-orthogonalized.
-void orthonormalize(MatrixXd& v, const MatrixXd& fallback) {
-  for (int j = 0; j < v.cols(); ++j) {
+// Reduced coordinates one frame per column: rows 0..r-1 hold a frame's coordinates, rows r..ld-1 are
+// zero, with ld (the column length) a multiple of kPacket. The per-frame kernels below then run over
+// whole columns without remainders, and the zero rows stay zero through every update (0 * x = 0), so
+// they change no sum.
+constexpr int kPacket = 4;
+int padded_length(int r) { return (r + kPacket - 1) / kPacket * kPacket; }
+
+// a . b over ld (a multiple of kPacket) values, kPacket partial sums so the loop vectorizes.
+inline double dot(const double* a, const double* b, int ld) {
+  double acc[kPacket] = {0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < ld; i += kPacket)
+    for (int u = 0; u < kPacket; ++u) acc[u] += a[i + u] * b[i + u];
+  return (acc[0] + acc[1]) + (acc[2] + acc[3]);
+}
+
+// Orthonormalizes the k columns of v (length ld each) in place (modified Gram-Schmidt); a column that
+// vanishes is replaced by `fallback`'s column, re-orthogonalized.
+void orthonormalize(double* v, const double* fallback, int k, int ld) {
+  for (int j = 0; j < k; ++j) {
+    double* vj = v + ld * j;
     for (int pass = 0; pass < 2; ++pass) {
-      for (int i = 0; i < j; ++i) v.col(j) -= v.col(i).dot(v.col(j)) * v.col(i);
-      const double norm = v.col(j).norm();
+      for (int i = 0; i < j; ++i) {
+        const double* vi = v + ld * i;
+        const double d = dot(vi, vj, ld);
+        for (int e = 0; e < ld; ++e) vj[e] -= d * vi[e];
+      }
+      const double norm = std::sqrt(dot(vj, vj, ld));
       if (norm > 1e-300 && std::isfinite(norm)) {
-        v.col(j) /= norm;
+        const double inverse = 1.0 / norm;
+        for (int e = 0; e < ld; ++e) vj[e] *= inverse;
         break;
       }
-      v.col(j) = fallback.col(j);
+      std::copy(fallback + ld * j, fallback + ld * (j + 1), vj);
     }
   }
 }
 
-// The connected ST-PCA curves of PC1..k (columns), on reduced coordinates z (frames x r).
-MatrixXd stpca_curves(const MatrixXd& z, int k, int half) {
-  const int n = static_cast<int>(z.rows());
-  const int r = static_cast<int>(z.cols());
-  const MatrixXd zt = z.transpose();  // r x frames: one frame contiguous
+// The window's second moment S2 (ld x r, column-major, both triangles) gains a a^T and/or loses b b^T
+// (either may be null); the sum S1 likewise. One pass over S2 when a frame enters and one leaves.
+void slide_window(double* s2, double* s1, int r, int ld, const double* a, const double* b) {
+  for (int j = 0; j < r; ++j) {
+    double* col = s2 + ld * j;
+    if (a && b) {
+      const double aj = a[j], bj = b[j];
+      for (int i = 0; i < ld; ++i) col[i] = (col[i] + a[i] * aj) - b[i] * bj;
+    } else if (a) {
+      const double aj = a[j];
+      for (int i = 0; i < ld; ++i) col[i] += a[i] * aj;
+    } else {
+      const double bj = b[j];
+      for (int i = 0; i < ld; ++i) col[i] -= b[i] * bj;
+    }
+  }
+  for (int i = 0; i < ld; ++i) s1[i] = a && b ? (s1[i] + a[i]) - b[i] : a ? s1[i] + a[i] : s1[i] - b[i];
+}
+
+// w = S2 v for K columns of v and w (length ld each), S2 symmetric (ld x r, column-major): w(:, j) is
+// the sum over i of S2(:, i) v(i, j), summed in i order. One block of kPacket rows at a time with its
+// K partial results held in registers, so S2 is read once per block and w written once.
+template <int K>
+void symmetric_times(const double* s2, int r, int ld, const double* v, double* w) {
+  using Block = Eigen::Array<double, kPacket, 1>;
+  for (int e = 0; e < ld; e += kPacket) {
+    Block acc[K];
+    for (int j = 0; j < K; ++j) acc[j].setZero();
+    for (int i = 0; i < r; ++i) {
+      const Block col = Eigen::Map<const Block>(s2 + static_cast<std::size_t>(ld) * i + e);
+      for (int j = 0; j < K; ++j) acc[j] += col * v[ld * j + i];
+    }
+    for (int j = 0; j < K; ++j) Eigen::Map<Block>(w + ld * j + e) = acc[j];
+  }
+}
+
+// The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the
+// ld rows used; see padded_length).
+MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
+  const int n = static_cast<int>(zt.cols());
+  const int ld = static_cast<int>(zt.rows());
+  const double* frames = zt.data();
   MatrixXd curves = MatrixXd::Zero(n, k);
-  VectorXd s1 = VectorXd::Zero(r), mean(r), step(r);
-  // Sum of z z^T over the window, both triangles kept: the per-frame rank-1 updates and the
-  // product with the k tracked vectors are then plain coefficient loops (r <= ~30), without the
-  // blocked symmetric-product machinery, whose set-up cost dominates at this size.
-  MatrixXd s2 = MatrixXd::Zero(r, r);
-  MatrixXd v(r, k), v_prev(r, k), w(r, k);
-  Eigen::RowVectorXd mean_dot(k);
+  // Sum and sum of z z^T over the window (both triangles kept, so S2 v is a column sweep). Plain
+  // loops over padded columns: at r <= ~30 the set-up cost of Eigen's blocked products dominates.
+  std::vector<double> s2(static_cast<std::size_t>(ld) * r, 0.0), s1(ld, 0.0), mean(ld, 0.0);
+  std::vector<double> v(static_cast<std::size_t>(ld) * k, 0.0), v_prev(v.size()), w(v.size());
+  double mean_dot[6];
   int lo = 0, hi = -1;
   for (int t = 0; t < n; ++t) {
     const int new_lo = std::max(0, t - half), new_hi = std::min(n - 1, t + half);
-    while (hi < new_hi) {
-      ++hi;
-      s1 += zt.col(hi);
-      s2.noalias() += zt.col(hi) * zt.col(hi).transpose();
-    }
-    while (lo < new_lo) {
-      s1 -= zt.col(lo);
-      s2.noalias() -= zt.col(lo) * zt.col(lo).transpose();
-      ++lo;
+    // Frames enter before they leave, one at a time (the sums then see the same operations in the
+    // same order whatever the window does at the clip's ends).
+    while (hi < new_hi || lo < new_lo) {
+      const double* a = hi < new_hi ? frames + static_cast<std::size_t>(ld) * ++hi : nullptr;
+      const bool fuse = a != nullptr && hi == new_hi && lo < new_lo && lo + 1 == new_lo;
+      const double* b = (a == nullptr || fuse) && lo < new_lo ? frames + static_cast<std::size_t>(ld) * lo++ : nullptr;
+      slide_window(s2.data(), s1.data(), r, ld, a, b);
     }
     const double count = hi - lo + 1;
-    mean = s1 / count;
+    const double inverse_count = 1.0 / count;
+    for (int i = 0; i < ld; ++i) mean[static_cast<std::size_t>(i)] = s1[static_cast<std::size_t>(i)] * inverse_count;
     if (t == 0) {
-      MatrixXd cov = s2 / count - mean * mean.transpose();
+      const Eigen::Map<const MatrixXd, 0, Eigen::OuterStride<>> s2_map(s2.data(), r, r, Eigen::OuterStride<>(ld));
+      const Eigen::Map<const VectorXd> mean_map(mean.data(), r);
+      const MatrixXd cov = s2_map / count - mean_map * mean_map.transpose();
       Eigen::SelfAdjointEigenSolver<MatrixXd> es(cov);
-      for (int j = 0; j < k; ++j) v.col(j) = es.eigenvectors().col(r - 1 - j);
+      for (int j = 0; j < k; ++j)
+        for (int i = 0; i < r; ++i) v[static_cast<std::size_t>(ld * j + i)] = es.eigenvectors()(i, r - 1 - j);
       v_prev = v;
       continue;
     }
     v_prev = v;
     for (int it = 0; it < kTrackingIterations; ++it) {
-      // Window covariance times v without forming it: (S2 / n - mean mean^T) v.
-      // S2 is symmetric, so (S2 v)_ij = S2.col(i) . v.col(j): contiguous, vectorized dot products.
+      // Window covariance times v without forming it: (S2 / count - mean mean^T) v, with S2 v as a
+      // sweep over S2's columns (S2 is symmetric): w_j += S2(:, i) v(i, j).
+      for (int j = 0; j < k; j += 3) {
+        switch (std::min(3, k - j)) {
+          case 1: symmetric_times<1>(s2.data(), r, ld, v.data() + ld * j, w.data() + ld * j); break;
+          case 2: symmetric_times<2>(s2.data(), r, ld, v.data() + ld * j, w.data() + ld * j); break;
+          default: symmetric_times<3>(s2.data(), r, ld, v.data() + ld * j, w.data() + ld * j); break;
+        }
+      }
+      for (int j = 0; j < k; ++j) mean_dot[j] = dot(mean.data(), v.data() + ld * j, ld);
       for (int j = 0; j < k; ++j)
-        for (int i = 0; i < r; ++i) w(i, j) = s2.col(i).dot(v.col(j));
-      mean_dot.noalias() = mean.transpose() * v;
-      v.noalias() = w / count - mean * mean_dot;
-      orthonormalize(v, v_prev);
+        for (int e = 0; e < ld; ++e) {
+          const auto idx = static_cast<std::size_t>(ld * j + e);
+          v[idx] = w[idx] * inverse_count - mean[static_cast<std::size_t>(e)] * mean_dot[j];
+        }
+      orthonormalize(v.data(), v_prev.data(), k, ld);
     }
-    step = zt.col(t) - zt.col(t - 1);
+    const double* now = frames + static_cast<std::size_t>(ld) * t;
+    const double* before = now - ld;
     for (int j = 0; j < k; ++j) {
+      double* vj = v.data() + ld * j;
+      const double* pj = v_prev.data() + ld * j;
       // The paper's reversal, eq. (3): keep each basis pointing the way it pointed a frame ago.
-      if (v.col(j).dot(v_prev.col(j)) < 0.0) v.col(j) = -v.col(j);
-      curves(t, j) = curves(t - 1, j) + 0.5 * step.dot(v.col(j) + v_prev.col(j));
+      if (dot(vj, pj, ld) < 0.0)
+        for (int e = 0; e < ld; ++e) vj[e] = -vj[e];
+      double moved = 0.0;  // step . (v + v_prev) / 2: the trapezoid rule along the path
+      for (int e = 0; e < ld; ++e) moved += (now[e] - before[e]) * (vj[e] + pj[e]);
+      curves(t, j) = curves(t - 1, j) + 0.5 * moved;
     }
   }
   return curves;
@@ -490,13 +563,15 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
       while (r < dims && (kept < kKeptVariance * total || r < k)) kept += std::max(eig[dims - 1 - r++], 0.0);
       Eigen::MatrixXf basis(dims, r);
       for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
-      const MatrixXd z = (centred_f * basis).cast<double>();
+      const Eigen::MatrixXf z = centred_f * basis;  // frames x r
       MatrixXd curves;
       if (o.method == BeatMethod::global_pca) {
-        curves = z.leftCols(k);
+        curves = z.leftCols(k).cast<double>();
       } else {
         const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(o.window_s / 2.0, frame_time_s))));
-        curves = stpca_curves(z, k, half);
+        MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
+        zt.topRows(r) = z.transpose().cast<double>();
+        curves = stpca_curves(zt, r, k, half);
       }
       const int first = o.component > 0 ? std::min(o.component, k) - 1 : 0;
       const int last = o.component > 0 ? first : k - 1;
