@@ -14,6 +14,15 @@ target_include_directories(cadence_motion PUBLIC
 target_compile_features(cadence_motion PUBLIC cxx_std_20)
 target_link_libraries(cadence_motion PUBLIC cadence::core Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json cadence_warnings)
+# FK's sin/cos run through glibc's vector math library (libmvec) on x86-64 when it is there
+# (motion/fk.cpp; scalar std::sin / std::cos otherwise).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  find_library(CADENCE_LIBMVEC mvec)
+  if(CADENCE_LIBMVEC)
+    target_compile_definitions(cadence_motion PRIVATE CADENCE_HAVE_LIBMVEC=1)
+    target_link_libraries(cadence_motion PRIVATE mvec)
+  endif()
+endif()
 set_target_properties(cadence_motion PROPERTIES EXPORT_NAME motion POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

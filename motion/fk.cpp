@@ -5,91 +5,172 @@
 #include <limits>
 #include <vector>
 
+#if CADENCE_HAVE_LIBMVEC
+#include <immintrin.h>
+#endif
+
 #include "motion/rotation.h"
 
 namespace cadence::motion {
 
 namespace {
 
+// sin and cos of `count` angles (a multiple of kAnglePacket; the buffers are padded). All rotation
+// channels of a frame go through one call, apart from the dependent matrix chain: they are the bulk of
+// the FK cost. With glibc's libmvec on x86-64 the vector variants run 2 (SSE2) or 4 (AVX2, picked at
+// run time) angles at once, within 4 ulp of std::sin / std::cos; elsewhere the scalar functions.
+constexpr std::size_t kAnglePacket = 4;
+using SinCosKernel = void (*)(const double* angles, double* sines, double* cosines, std::size_t count);
+
+[[maybe_unused]] void sincos_scalar(const double* angles, double* sines, double* cosines, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) {
+    sines[i] = std::sin(angles[i]);
+    cosines[i] = std::cos(angles[i]);
+  }
+}
+
+#if CADENCE_HAVE_LIBMVEC
+// glibc's vector ABI names (x86-64 Vector Function ABI: b = SSE2, d = AVX2; N2/N4 lanes).
+extern "C" __m128d mvec_sin_sse2(__m128d) __asm__("_ZGVbN2v_sin");
+extern "C" __m128d mvec_cos_sse2(__m128d) __asm__("_ZGVbN2v_cos");
+extern "C" __m256d mvec_sin_avx2(__m256d) __asm__("_ZGVdN4v_sin");
+extern "C" __m256d mvec_cos_avx2(__m256d) __asm__("_ZGVdN4v_cos");
+
+void sincos_sse2(const double* angles, double* sines, double* cosines, std::size_t count) {
+  for (std::size_t i = 0; i < count; i += 2) {
+    const __m128d x = _mm_loadu_pd(angles + i);
+    _mm_storeu_pd(sines + i, mvec_sin_sse2(x));
+    _mm_storeu_pd(cosines + i, mvec_cos_sse2(x));
+  }
+}
+
+__attribute__((target("avx2"))) void sincos_avx2(const double* angles, double* sines, double* cosines,
+                                                 std::size_t count) {
+  for (std::size_t i = 0; i < count; i += 4) {
+    const __m256d x = _mm256_loadu_pd(angles + i);
+    _mm256_storeu_pd(sines + i, mvec_sin_avx2(x));
+    _mm256_storeu_pd(cosines + i, mvec_cos_avx2(x));
+  }
+}
+#endif
+
+SinCosKernel pick_sincos() {
+#if CADENCE_HAVE_LIBMVEC
+  return __builtin_cpu_supports("avx2") ? sincos_avx2 : sincos_sse2;
+#else
+  return sincos_scalar;
+#endif
+}
+
+const SinCosKernel kSinCos = pick_sincos();
+
+// One rotation of a joint: W <- W * R_axis(angle), with the angle's sin/cos at `slot` of the frame's
+// arrays. For the two axes p, q after `axis` (cyclically), column p of W (column-major) becomes
+// c*Wp + s*Wq and column q becomes -s*Wp + c*Wq; p_offset and q_offset are 3p and 3q.
+struct RotationStep {
+  int slot = 0;
+  int p_offset = 0;
+  int q_offset = 0;
+};
+
 // One joint of the FK loop, flattened from the Skeleton so the per-frame kernel touches no std::vector
-// of channels: parent, OFFSET, which frame columns replace the offset, and the rotation axes in order.
+// of channels: parent, OFFSET, which frame columns replace the offset, and the rotations in order.
 struct JointStep {
   int parent = -1;
   double offset[3] = {0.0, 0.0, 0.0};
   int position_column[3] = {-1, -1, -1};  // X, Y, Z; -1 keeps the OFFSET component
+  bool has_position = false;
   int rotation_count = 0;
-  int rotation_axis[3] = {0, 0, 0};
-  int rotation_slot[3] = {0, 0, 0};       // index into the frame's batched sin/cos arrays
+  RotationStep rotations[3];
 };
 
 struct FkPlan {
   std::vector<JointStep> joints;
-  std::vector<int> rotation_columns;      // all rotation columns of a frame row, in joint order
-  std::vector<double> sines, cosines;     // scratch: one per rotation column
+  std::vector<int> rotation_columns;      // the frame-row columns whose sin/cos each frame computes
+  std::vector<int> constant_columns;      // rotation columns constant over the clip (sin/cos once)
+  std::size_t padded = 0;                 // rotation_columns.size() rounded up to kAnglePacket
+  std::vector<double> angles, sines, cosines;  // scratch: padded, then the clip-constant slots
   std::vector<double> world_rotation;     // scratch: 9 per joint, column-major 3x3
 };
 
-void build_plan(const Skeleton& skeleton, FkPlan& plan) {
+// `constant`: per frame-row column, whether its value is the same in every frame of the clip (empty:
+// unknown, as for a single pose; first_row then unused). A constant rotation takes its sin/cos once,
+// and a constant zero rotation is the identity and is dropped (exactly: c = 1, s = 0 leave W as it
+// is). Reuses the plan's storage, so rebuilding for a skeleton of the same size does not allocate.
+void build_plan(const Skeleton& skeleton, FkPlan& plan, const double* first_row = nullptr,
+                const std::vector<bool>& constant = {}) {
   const int joints = skeleton.joint_count();
   plan.joints.resize(static_cast<std::size_t>(joints));
   plan.rotation_columns.clear();
+  plan.constant_columns.clear();
   for (int j = 0; j < joints; ++j) {
     const auto uj = static_cast<std::size_t>(j);
-    JointStep step;
+    JointStep& step = plan.joints[uj];
+    step = JointStep{};
     step.parent = skeleton.parents[uj];
     for (int a = 0; a < 3; ++a) step.offset[a] = skeleton.offsets[uj][a];
     const auto& channels = skeleton.channels[uj];
     const int first = skeleton.first_channel[uj];
+    int rotations_seen = 0;
     for (std::size_t c = 0; c < channels.size(); ++c) {
       const int column = first + static_cast<int>(c);
       const int axis = channel_axis(channels[c]);
       if (!is_rotation(channels[c])) {
         step.position_column[axis] = column;
-      } else if (step.rotation_count < 3) {
-        step.rotation_axis[step.rotation_count] = axis;
-        step.rotation_slot[step.rotation_count] = static_cast<int>(plan.rotation_columns.size());
+        step.has_position = true;
+        continue;
+      }
+      if (rotations_seen++ == 3) continue;
+      const bool fixed = !constant.empty() && constant[static_cast<std::size_t>(column)];
+      if (fixed && first_row[column] == 0.0) continue;
+      RotationStep& rotation = step.rotations[step.rotation_count++];
+      rotation.p_offset = 3 * ((axis + 1) % 3);
+      rotation.q_offset = 3 * ((axis + 2) % 3);
+      // Constant slots follow the per-frame ones; until their start is known, they count down from -1.
+      if (fixed) {
+        plan.constant_columns.push_back(column);
+        rotation.slot = -static_cast<int>(plan.constant_columns.size());
+      } else {
+        rotation.slot = static_cast<int>(plan.rotation_columns.size());
         plan.rotation_columns.push_back(column);
-        ++step.rotation_count;
       }
     }
-    plan.joints[uj] = step;
   }
-  plan.sines.resize(plan.rotation_columns.size());
-  plan.cosines.resize(plan.rotation_columns.size());
+  auto round_up = [](std::size_t n) { return (n + kAnglePacket - 1) / kAnglePacket * kAnglePacket; };
+  plan.padded = round_up(plan.rotation_columns.size());
+  const std::size_t fixed = plan.constant_columns.size();
+  const std::size_t total = plan.padded + round_up(fixed);
+  plan.angles.assign(total, 0.0);
+  plan.sines.assign(total, 0.0);
+  plan.cosines.assign(total, 0.0);
+  for (JointStep& step : plan.joints)
+    for (int r = 0; r < step.rotation_count; ++r)
+      if (step.rotations[r].slot < 0) step.rotations[r].slot = static_cast<int>(plan.padded) - 1 - step.rotations[r].slot;
+  if (fixed > 0) {
+    for (std::size_t i = 0; i < fixed; ++i) plan.angles[plan.padded + i] = first_row[plan.constant_columns[i]];
+    kSinCos(plan.angles.data() + plan.padded, plan.sines.data() + plan.padded, plan.cosines.data() + plan.padded,
+            total - plan.padded);
+  }
   plan.world_rotation.resize(9 * static_cast<std::size_t>(joints));
-}
-
-// W <- W * R_axis(angle), W column-major: for the two axes p, q after `axis` (cyclically),
-// column p becomes c*Wp + s*Wq and column q becomes -s*Wp + c*Wq.
-inline void rotate_columns(double* w, int axis, double s, double c) {
-  double* wp = w + 3 * ((axis + 1) % 3);
-  double* wq = w + 3 * ((axis + 2) % 3);
-  for (int r = 0; r < 3; ++r) {
-    const double p = wp[r], q = wq[r];
-    wp[r] = c * p + s * q;
-    wq[r] = c * q - s * p;
-  }
 }
 
 void run_plan(const Skeleton& skeleton, FkPlan& plan, const double* frame_row, const FkOptions& options,
               double* out_xyz) {
   const std::size_t rotations = plan.rotation_columns.size();
   const int* columns = plan.rotation_columns.data();
-  double* sines = plan.sines.data();
-  double* cosines = plan.cosines.data();
-  // All sin/cos of the frame in one loop (the dominant cost), apart from the dependent matrix chain.
-  for (std::size_t r = 0; r < rotations; ++r) {
-    const double angle = frame_row[columns[r]];
-    sines[r] = std::sin(angle);
-    cosines[r] = std::cos(angle);
-  }
+  double* angles = plan.angles.data();
+  for (std::size_t r = 0; r < rotations; ++r) angles[r] = frame_row[columns[r]];
+  kSinCos(angles, plan.sines.data(), plan.cosines.data(), plan.padded);
+  const double* sines = plan.sines.data();
+  const double* cosines = plan.cosines.data();
   const int joints = static_cast<int>(plan.joints.size());
   double* world = plan.world_rotation.data();
   for (int j = 0; j < joints; ++j) {
     const JointStep& step = plan.joints[static_cast<std::size_t>(j)];
-    double t[3];
-    for (int a = 0; a < 3; ++a)
-      t[a] = step.position_column[a] >= 0 ? frame_row[step.position_column[a]] : step.offset[a];
+    double t[3] = {step.offset[0], step.offset[1], step.offset[2]};
+    if (step.has_position)
+      for (int a = 0; a < 3; ++a)
+        if (step.position_column[a] >= 0) t[a] = frame_row[step.position_column[a]];
     double* w = world + 9 * j;
     double* p = out_xyz + 3 * j;
     if (step.parent < 0) {
@@ -103,8 +184,17 @@ void run_plan(const Skeleton& skeleton, FkPlan& plan, const double* frame_row, c
       for (int r = 0; r < 3; ++r) p[r] = pp[r] + wp[r] * t[0] + wp[3 + r] * t[1] + wp[6 + r] * t[2];
       for (int k = 0; k < 9; ++k) w[k] = wp[k];
     }
-    for (int r = 0; r < step.rotation_count; ++r)
-      rotate_columns(w, step.rotation_axis[r], sines[step.rotation_slot[r]], cosines[step.rotation_slot[r]]);
+    for (int r = 0; r < step.rotation_count; ++r) {
+      const RotationStep& rotation = step.rotations[r];
+      const double s = sines[rotation.slot], c = cosines[rotation.slot];
+      double* wp = w + rotation.p_offset;
+      double* wq = w + rotation.q_offset;
+      for (int e = 0; e < 3; ++e) {
+        const double a = wp[e], b = wq[e];
+        wp[e] = c * a + s * b;
+        wq[e] = c * b - s * a;
+      }
+    }
   }
   int points = joints;
   if (options.include_end_sites) {
@@ -135,8 +225,17 @@ PointMatrix forward_kinematics(const Motion& motion, const FkOptions& options) {
   const int points = fk_point_count(motion.skeleton, options);
   PointMatrix out(frames, 3 * points);
   if (frames == 0 || motion.skeleton.joint_count() == 0) return out;
+  // Channels that never change (unanimated fingers, toes, zeroed axes) take their sin/cos once.
+  const int columns = static_cast<int>(motion.channels.cols());
+  std::vector<bool> constant(static_cast<std::size_t>(columns), true);
+  const double* first_row = motion.channels.row(0).data();
+  for (int f = 1; f < frames; ++f) {
+    const double* row = motion.channels.row(f).data();
+    for (int c = 0; c < columns; ++c)
+      if (row[c] != first_row[c]) constant[static_cast<std::size_t>(c)] = false;
+  }
   FkPlan plan;
-  build_plan(motion.skeleton, plan);
+  build_plan(motion.skeleton, plan, first_row, constant);
   for (int f = 0; f < frames; ++f) run_plan(motion.skeleton, plan, motion.channels.row(f).data(), options, out.row(f).data());
   return out;
 }
@@ -160,12 +259,14 @@ Axis guess_world_up_axis(const Motion& motion) {
   FkOptions options;
   options.include_end_sites = false;
   std::vector<double> xyz(3 * static_cast<std::size_t>(joints));
+  FkPlan plan;
+  build_plan(skeleton, plan);
   Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> extents;
   bool split = false;
   for (int s = 0; s < samples; ++s) {
     const int f = samples == 1 ? 0 : static_cast<int>(static_cast<long>(s) * (frames - 1) / (samples - 1));
-    pose_points(skeleton, motion.channels.row(f).data(), options, xyz.data());
+    run_plan(skeleton, plan, motion.channels.row(f).data(), options, xyz.data());
     Eigen::Vector3d torso = Eigen::Vector3d::Zero(), legs = Eigen::Vector3d::Zero();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     int torso_n = 0, legs_n = 0;

@@ -138,6 +138,50 @@ TEST_CASE("pose_points is the per-frame kernel of forward_kinematics", "[motion]
   }
 }
 
+TEST_CASE("FK with clip-constant rotations (zero and non-zero) equals the per-frame kernel", "[motion][fk]") {
+  // forward_kinematics takes the sin/cos of a channel that never changes once, and drops a channel
+  // that is always zero; pose_points sees one frame and does neither. Both must give the same
+  // positions, and both the direct product of Eigen transforms.
+  const Motion base = read_bvh(cadence::test::fixture("quirks.bvh"));
+  Motion m = base;
+  const int frames = 40;
+  m.channels.resize(frames, base.skeleton.channel_count());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> value(-3.0, 3.0);
+  for (Eigen::Index i = 0; i < m.channels.size(); ++i) m.channels.data()[i] = value(rng);
+  const Skeleton& s = m.skeleton;
+  const auto arm = rotation_columns(s, s.find_joint("Arm"));
+  const auto leg = rotation_columns(s, s.find_joint("Leg"));
+  m.channels.col(arm[0]).setConstant(0.7);   // constant, non-zero
+  m.channels.col(arm[2]).setZero();          // constant zero: the identity
+  m.channels.col(leg[1]).setConstant(-2.0);
+  m.channels.col(leg[0]).setZero();
+  m.channels.col(leg[2]).setZero();          // a joint whose rotations are all constant
+  const PointMatrix p = forward_kinematics(m);
+  std::vector<double> out(3 * static_cast<std::size_t>(fk_point_count(s)));
+  for (int f = 0; f < frames; ++f) {
+    pose_points(s, m.channels.row(f).data(), FkOptions{}, out.data());
+    for (std::size_t i = 0; i < out.size(); ++i) CHECK(out[i] == p(f, static_cast<Eigen::Index>(i)));
+    std::vector<Eigen::Affine3d> world(static_cast<std::size_t>(s.joint_count()));
+    for (int j = 0; j < s.joint_count(); ++j) {
+      Eigen::Vector3d t = s.offsets[static_cast<std::size_t>(j)];
+      const auto pos = position_columns(s, j);
+      for (int a = 0; a < 3; ++a)
+        if (pos[static_cast<std::size_t>(a)] >= 0) t[a] = m.channels(f, pos[static_cast<std::size_t>(a)]);
+      const auto rot = rotation_columns(s, j);
+      Eigen::Vector3d angles = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 3; ++a)
+        if (rot[static_cast<std::size_t>(a)] >= 0) angles[a] = m.channels(f, rot[static_cast<std::size_t>(a)]);
+      Eigen::Affine3d local = Eigen::Affine3d::Identity();
+      local.translate(t);
+      local.rotate(euler_to_matrix(joint_euler_order(s, j), angles));
+      const int parent = s.parents[static_cast<std::size_t>(j)];
+      world[static_cast<std::size_t>(j)] = parent < 0 ? local : world[static_cast<std::size_t>(parent)] * local;
+      CHECK((point(p, f, j) - world[static_cast<std::size_t>(j)].translation()).norm() < 1e-12);
+    }
+  }
+}
+
 TEST_CASE("FK keeps bone lengths on the bundled clips", "[motion][fk]") {
   for (const char* name : {"02_01.bvh", "131_01.bvh"}) {
     const Motion m = read_bvh(cadence::test::source_dir() / "examples" / "db" / name);
