@@ -33,8 +33,8 @@ using SinCosKernel = void (*)(const double* angles, double* sines, double* cosin
 // glibc's vector ABI names (x86-64 Vector Function ABI: b = SSE2, d = AVX2; N2/N4 lanes).
 extern "C" __m128d mvec_sin_sse2(__m128d) __asm__("_ZGVbN2v_sin");
 extern "C" __m128d mvec_cos_sse2(__m128d) __asm__("_ZGVbN2v_cos");
-extern "C" __m256d mvec_sin_avx2(__m256d) __asm__("_ZGVdN4v_sin");
-extern "C" __m256d mvec_cos_avx2(__m256d) __asm__("_ZGVdN4v_cos");
+extern "C" __attribute__((target("avx2"))) __m256d mvec_sin_avx2(__m256d) __asm__("_ZGVdN4v_sin");
+extern "C" __attribute__((target("avx2"))) __m256d mvec_cos_avx2(__m256d) __asm__("_ZGVdN4v_cos");
 
 void sincos_sse2(const double* angles, double* sines, double* cosines, std::size_t count) {
   for (std::size_t i = 0; i < count; i += 2) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -150,29 +151,51 @@ std::vector<Extremum> find_extrema(const VectorXd& y, double delta, double frame
 constexpr int kPacket = 4;
 int padded_length(int r) { return (r + kPacket - 1) / kPacket * kPacket; }
 
-// a . b over ld (a multiple of kPacket) values, kPacket partial sums so the loop vectorizes.
-inline double dot(const double* a, const double* b, int ld) {
-  double acc[kPacket] = {0.0, 0.0, 0.0, 0.0};
-  for (int i = 0; i < ld; i += kPacket)
-    for (int u = 0; u < kPacket; ++u) acc[u] += a[i + u] * b[i + u];
+// kPacket doubles as one value (the GCC/Clang vector extension): two SSE2 operations in the default
+// build, one AVX2 operation in stpca_curves' avx2 clone. Same operations in the same order either way,
+// so both clones give the same bits. Passed by reference only (no ABI questions between clones).
+typedef double Packet __attribute__((vector_size(kPacket * sizeof(double))));
+[[gnu::always_inline]] inline void load(Packet& out, const double* p) { std::memcpy(&out, p, sizeof out); }
+[[gnu::always_inline]] inline void store(double* p, const Packet& value) { std::memcpy(p, &value, sizeof value); }
+
+// a . b over ld (a multiple of kPacket) values, kPacket partial sums.
+[[gnu::always_inline]] inline double dot(const double* a, const double* b, int ld) {
+  Packet acc = {0.0, 0.0, 0.0, 0.0}, x, y;
+  for (int i = 0; i < ld; i += kPacket) {
+    load(x, a + i);
+    load(y, b + i);
+    acc += x * y;
+  }
   return (acc[0] + acc[1]) + (acc[2] + acc[3]);
+}
+
+// out = x * a + y * b elementwise over ld values (y may be null: out = x * a).
+[[gnu::always_inline]] inline void scale_add(double* out, const double* x, double a, const double* y, double b, int ld) {
+  Packet px, py;
+  for (int i = 0; i < ld; i += kPacket) {
+    load(px, x + i);
+    Packet result = px * a;
+    if (y) {
+      load(py, y + i);
+      result += py * b;
+    }
+    store(out + i, result);
+  }
 }
 
 // Orthonormalizes the k columns of v (length ld each) in place (modified Gram-Schmidt); a column that
 // vanishes is replaced by `fallback`'s column, re-orthogonalized.
-void orthonormalize(double* v, const double* fallback, int k, int ld) {
+[[gnu::always_inline]] inline void orthonormalize(double* v, const double* fallback, int k, int ld) {
   for (int j = 0; j < k; ++j) {
     double* vj = v + ld * j;
     for (int pass = 0; pass < 2; ++pass) {
       for (int i = 0; i < j; ++i) {
         const double* vi = v + ld * i;
-        const double d = dot(vi, vj, ld);
-        for (int e = 0; e < ld; ++e) vj[e] -= d * vi[e];
+        scale_add(vj, vj, 1.0, vi, -dot(vi, vj, ld), ld);
       }
       const double norm = std::sqrt(dot(vj, vj, ld));
       if (norm > 1e-300 && std::isfinite(norm)) {
-        const double inverse = 1.0 / norm;
-        for (int e = 0; e < ld; ++e) vj[e] *= inverse;
+        scale_add(vj, vj, 1.0 / norm, nullptr, 0.0, ld);
         break;
       }
       std::copy(fallback + ld * j, fallback + ld * (j + 1), vj);
@@ -182,18 +205,24 @@ void orthonormalize(double* v, const double* fallback, int k, int ld) {
 
 // The window's second moment S2 (ld x r, column-major, both triangles) gains a a^T and/or loses b b^T
 // (either may be null); the sum S1 likewise. One pass over S2 when a frame enters and one leaves.
-void slide_window(double* s2, double* s1, int r, int ld, const double* a, const double* b) {
+[[gnu::always_inline]] inline void slide_window(double* s2, double* s1, int r, int ld, const double* a,
+                                                const double* b) {
+  Packet pa = {}, pb = {}, col;
   for (int j = 0; j < r; ++j) {
-    double* col = s2 + ld * j;
-    if (a && b) {
-      const double aj = a[j], bj = b[j];
-      for (int i = 0; i < ld; ++i) col[i] = (col[i] + a[i] * aj) - b[i] * bj;
-    } else if (a) {
-      const double aj = a[j];
-      for (int i = 0; i < ld; ++i) col[i] += a[i] * aj;
-    } else {
-      const double bj = b[j];
-      for (int i = 0; i < ld; ++i) col[i] -= b[i] * bj;
+    double* column = s2 + ld * j;
+    const double aj = a ? a[j] : 0.0, bj = b ? b[j] : 0.0;
+    for (int i = 0; i < ld; i += kPacket) {
+      load(col, column + i);
+      if (a) load(pa, a + i);
+      if (b) load(pb, b + i);
+      if (a && b) {
+        col = (col + pa * aj) - pb * bj;
+      } else if (a) {
+        col += pa * aj;
+      } else {
+        col -= pb * bj;
+      }
+      store(column + i, col);
     }
   }
   for (int i = 0; i < ld; ++i) s1[i] = a && b ? (s1[i] + a[i]) - b[i] : a ? s1[i] + a[i] : s1[i] - b[i];
@@ -203,22 +232,21 @@ void slide_window(double* s2, double* s1, int r, int ld, const double* a, const 
 // the sum over i of S2(:, i) v(i, j), summed in i order. One block of kPacket rows at a time with its
 // K partial results held in registers, so S2 is read once per block and w written once.
 template <int K>
-void symmetric_times(const double* s2, int r, int ld, const double* v, double* w) {
-  using Block = Eigen::Array<double, kPacket, 1>;
+[[gnu::always_inline]] inline void symmetric_times(const double* s2, int r, int ld, const double* v, double* w) {
   for (int e = 0; e < ld; e += kPacket) {
-    Block acc[K];
-    for (int j = 0; j < K; ++j) acc[j].setZero();
+    Packet acc[K], col;
+    for (int j = 0; j < K; ++j) acc[j] = Packet{0.0, 0.0, 0.0, 0.0};
     for (int i = 0; i < r; ++i) {
-      const Block col = Eigen::Map<const Block>(s2 + static_cast<std::size_t>(ld) * i + e);
+      load(col, s2 + static_cast<std::size_t>(ld) * i + e);
       for (int j = 0; j < K; ++j) acc[j] += col * v[ld * j + i];
     }
-    for (int j = 0; j < K; ++j) Eigen::Map<Block>(w + ld * j + e) = acc[j];
+    for (int j = 0; j < K; ++j) store(w + ld * j + e, acc[j]);
   }
 }
 
 // The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the
-// ld rows used; see padded_length).
-MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
+// ld rows used; see padded_length). Cloned for AVX2, picked at load time on CPUs that have it.
+__attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
   const int n = static_cast<int>(zt.cols());
   const int ld = static_cast<int>(zt.rows());
   const double* frames = zt.data();
@@ -226,7 +254,7 @@ MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
   // Sum and sum of z z^T over the window (both triangles kept, so S2 v is a column sweep). Plain
   // loops over padded columns: at r <= ~30 the set-up cost of Eigen's blocked products dominates.
   std::vector<double> s2(static_cast<std::size_t>(ld) * r, 0.0), s1(ld, 0.0), mean(ld, 0.0);
-  std::vector<double> v(static_cast<std::size_t>(ld) * k, 0.0), v_prev(v.size()), w(v.size());
+  std::vector<double> v(static_cast<std::size_t>(ld) * k, 0.0), v_prev(v.size()), w(v.size()), step(ld, 0.0);
   double mean_dot[6];
   int lo = 0, hi = -1;
   for (int t = 0; t < n; ++t) {
@@ -265,23 +293,18 @@ MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
       }
       for (int j = 0; j < k; ++j) mean_dot[j] = dot(mean.data(), v.data() + ld * j, ld);
       for (int j = 0; j < k; ++j)
-        for (int e = 0; e < ld; ++e) {
-          const auto idx = static_cast<std::size_t>(ld * j + e);
-          v[idx] = w[idx] * inverse_count - mean[static_cast<std::size_t>(e)] * mean_dot[j];
-        }
+        scale_add(v.data() + ld * j, w.data() + ld * j, inverse_count, mean.data(), -mean_dot[j], ld);
       orthonormalize(v.data(), v_prev.data(), k, ld);
     }
     const double* now = frames + static_cast<std::size_t>(ld) * t;
-    const double* before = now - ld;
+    scale_add(step.data(), now, 1.0, now - ld, -1.0, ld);
     for (int j = 0; j < k; ++j) {
       double* vj = v.data() + ld * j;
       const double* pj = v_prev.data() + ld * j;
       // The paper's reversal, eq. (3): keep each basis pointing the way it pointed a frame ago.
-      if (dot(vj, pj, ld) < 0.0)
-        for (int e = 0; e < ld; ++e) vj[e] = -vj[e];
-      double moved = 0.0;  // step . (v + v_prev) / 2: the trapezoid rule along the path
-      for (int e = 0; e < ld; ++e) moved += (now[e] - before[e]) * (vj[e] + pj[e]);
-      curves(t, j) = curves(t - 1, j) + 0.5 * moved;
+      if (dot(vj, pj, ld) < 0.0) scale_add(vj, vj, -1.0, nullptr, 0.0, ld);
+      // step . (v + v_prev) / 2: the trapezoid rule along the path.
+      curves(t, j) = curves(t - 1, j) + 0.5 * (dot(step.data(), vj, ld) + dot(step.data(), pj, ld));
     }
   }
   return curves;
