@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -214,6 +215,106 @@ void run_plan(const Skeleton& skeleton, FkPlan& plan, const double* frame_row, c
   }
 }
 
+// Four frames at once: the same joint chain as run_plan with each value a vector of four doubles
+// (the GCC/Clang vector extension), frame i in lane i. Lane by lane these are exactly run_plan's
+// operations in run_plan's order, so the positions are bit-identical to the one-frame kernel (and to
+// pose_points); only the instruction count drops. Cloned for AVX2 (one register per vector).
+constexpr int kLanes = 4;
+typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
+// Storage for Lanes: the AVX2 clone assumes 32-byte alignment, which the default build's alignof
+// (16) would not give a std::vector; the explicit alignas does.
+struct alignas(kLanes * sizeof(double)) LaneStore {
+  Lanes v;
+};
+
+struct LanePlan {
+  std::vector<double> angles, sines, cosines;  // kLanes per slot, lane-minor
+  std::vector<LaneStore> world;                // 9 per joint
+  std::vector<LaneStore> xyz;                  // 3 per point
+};
+
+void build_lanes(const FkPlan& plan, LanePlan& lanes) {
+  const std::size_t slots = plan.sines.size();
+  lanes.angles.assign(kLanes * slots, 0.0);
+  lanes.sines.assign(kLanes * slots, 0.0);
+  lanes.cosines.assign(kLanes * slots, 0.0);
+  // Clip-constant slots (after plan.padded) hold the same sin/cos in every lane.
+  for (std::size_t slot = plan.padded; slot < slots; ++slot)
+    for (int lane = 0; lane < kLanes; ++lane) {
+      lanes.sines[kLanes * slot + static_cast<std::size_t>(lane)] = plan.sines[slot];
+      lanes.cosines[kLanes * slot + static_cast<std::size_t>(lane)] = plan.cosines[slot];
+    }
+  lanes.world.resize(9 * plan.joints.size());
+}
+
+__attribute__((target_clones("avx2", "default"))) void run_plan_lanes(const Skeleton& skeleton, const FkPlan& plan,
+                                                                    LanePlan& lanes, const double* const* rows,
+                                                                    const FkOptions& options, double* const* out_xyz) {
+  const std::size_t rotations = plan.rotation_columns.size();
+  double* angles = lanes.angles.data();
+  for (std::size_t r = 0; r < rotations; ++r)
+    for (int lane = 0; lane < kLanes; ++lane) angles[kLanes * r + static_cast<std::size_t>(lane)] = rows[lane][plan.rotation_columns[r]];
+  kSinCos(angles, lanes.sines.data(), lanes.cosines.data(), kLanes * rotations);
+  const int joints = static_cast<int>(plan.joints.size());
+  const int points = joints + (options.include_end_sites ? static_cast<int>(skeleton.end_sites.size()) : 0);
+  lanes.xyz.resize(3 * static_cast<std::size_t>(points));
+  LaneStore* world = lanes.world.data();
+  LaneStore* xyz = lanes.xyz.data();
+  for (int j = 0; j < joints; ++j) {
+    const JointStep& step = plan.joints[static_cast<std::size_t>(j)];
+    Lanes t[3] = {};
+    for (int a = 0; a < 3; ++a) {
+      const int column = step.position_column[a];
+      for (int lane = 0; lane < kLanes; ++lane) t[a][lane] = column >= 0 ? rows[lane][column] : step.offset[a];
+    }
+    LaneStore* w = world + 9 * j;
+    LaneStore* p = xyz + 3 * j;
+    if (step.parent < 0) {
+      for (int k = 0; k < 9; ++k) w[k].v = Lanes{} + ((k % 4 == 0) ? 1.0 : 0.0);
+      p[0].v = t[0];
+      p[1].v = t[1];
+      p[2].v = t[2];
+    } else {
+      const LaneStore* wp = world + 9 * step.parent;
+      const LaneStore* pp = xyz + 3 * step.parent;
+      for (int r = 0; r < 3; ++r) p[r].v = pp[r].v + wp[r].v * t[0] + wp[3 + r].v * t[1] + wp[6 + r].v * t[2];
+      for (int k = 0; k < 9; ++k) w[k].v = wp[k].v;
+    }
+    for (int r = 0; r < step.rotation_count; ++r) {
+      const RotationStep& rotation = step.rotations[r];
+      Lanes s, c;
+      std::memcpy(&s, lanes.sines.data() + kLanes * static_cast<std::size_t>(rotation.slot), sizeof s);
+      std::memcpy(&c, lanes.cosines.data() + kLanes * static_cast<std::size_t>(rotation.slot), sizeof c);
+      LaneStore* wp = w + rotation.p_offset;
+      LaneStore* wq = w + rotation.q_offset;
+      for (int e = 0; e < 3; ++e) {
+        const Lanes a = wp[e].v, b = wq[e].v;
+        wp[e].v = c * a + s * b;
+        wq[e].v = c * b - s * a;
+      }
+    }
+  }
+  if (options.include_end_sites) {
+    int q = joints;
+    for (const EndSite& site : skeleton.end_sites) {
+      const LaneStore* w = world + 9 * site.parent;
+      const LaneStore* pp = xyz + 3 * site.parent;
+      LaneStore* p = xyz + 3 * q++;
+      for (int r = 0; r < 3; ++r)
+        p[r].v = pp[r].v + w[r].v * site.offset[0] + w[3 + r].v * site.offset[1] + w[6 + r].v * site.offset[2];
+    }
+  }
+  if (options.relative_to_root && joints > 0) {
+    const Lanes root[3] = {xyz[0].v, xyz[1].v, xyz[2].v};
+    for (int q = 0; q < points; ++q)
+      for (int r = 0; r < 3; ++r) xyz[3 * q + r].v -= root[r];
+  }
+  for (int lane = 0; lane < kLanes; ++lane) {
+    double* out = out_xyz[lane];
+    for (int i = 0; i < 3 * points; ++i) out[i] = xyz[i].v[lane];
+  }
+}
+
 }  // namespace
 
 int fk_point_count(const Skeleton& skeleton, const FkOptions& options) {
@@ -236,7 +337,19 @@ PointMatrix forward_kinematics(const Motion& motion, const FkOptions& options) {
   }
   FkPlan plan;
   build_plan(motion.skeleton, plan, first_row, constant);
-  for (int f = 0; f < frames; ++f) run_plan(motion.skeleton, plan, motion.channels.row(f).data(), options, out.row(f).data());
+  LanePlan lanes;
+  build_lanes(plan, lanes);
+  int f = 0;
+  for (; f + kLanes <= frames; f += kLanes) {
+    const double* rows[kLanes];
+    double* outs[kLanes];
+    for (int lane = 0; lane < kLanes; ++lane) {
+      rows[lane] = motion.channels.row(f + lane).data();
+      outs[lane] = out.row(f + lane).data();
+    }
+    run_plan_lanes(motion.skeleton, plan, lanes, rows, options, outs);
+  }
+  for (; f < frames; ++f) run_plan(motion.skeleton, plan, motion.channels.row(f).data(), options, out.row(f).data());
   return out;
 }
 

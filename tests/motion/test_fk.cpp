@@ -139,12 +139,12 @@ TEST_CASE("pose_points is the per-frame kernel of forward_kinematics", "[motion]
 }
 
 TEST_CASE("FK with clip-constant rotations (zero and non-zero) equals the per-frame kernel", "[motion][fk]") {
-  // forward_kinematics takes the sin/cos of a channel that never changes once, and drops a channel
-  // that is always zero; pose_points sees one frame and does neither. Both must give the same
-  // positions, and both the direct product of Eigen transforms.
+  // forward_kinematics takes the sin/cos of a channel that never changes once, drops a channel that
+  // is always zero, and runs four frames at once; pose_points sees one frame and does none of that.
+  // Both must give the same positions, and both the direct product of Eigen transforms.
   const Motion base = read_bvh(cadence::test::fixture("quirks.bvh"));
   Motion m = base;
-  const int frames = 40;
+  const int frames = 42;  // not a multiple of the four frames forward_kinematics runs at once
   m.channels.resize(frames, base.skeleton.channel_count());
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> value(-3.0, 3.0);
