@@ -564,7 +564,9 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
     const Eigen::RowVectorXd mean = points.colwise().mean();
     // Mean-removed points in single precision (see the reduced basis below); no double copy.
     const Eigen::MatrixXf centred_f = (points.rowwise() - mean).cast<float>();
-    const double scale = std::sqrt(centred_f.cast<double>().squaredNorm() / n) + std::sqrt(mean.squaredNorm());
+    // The clip's size, for the still-clip threshold only: from the double points in storage order
+    // (vectorized), not the float copy.
+    const double scale = std::sqrt((points.rowwise() - mean).squaredNorm() / n) + std::sqrt(mean.squaredNorm());
 
     if (o.method == BeatMethod::velocity) {
       chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS, o,
