@@ -57,13 +57,18 @@ __attribute__((target("avx2"))) void sincos_avx2(const double* angles, double* s
 
 SinCosKernel pick_sincos() {
 #if CADENCE_HAVE_LIBMVEC
+  __builtin_cpu_init();  // in case the first FK runs before the constructors that would do it
   return __builtin_cpu_supports("avx2") ? sincos_avx2 : sincos_sse2;
 #else
   return sincos_scalar;
 #endif
 }
 
-const SinCosKernel kSinCos = pick_sincos();
+// Picked on first use, so that no other static initializer can see it unset.
+void batch_sincos(const double* angles, double* sines, double* cosines, std::size_t count) {
+  static const SinCosKernel kernel = pick_sincos();
+  kernel(angles, sines, cosines, count);
+}
 
 // One rotation of a joint: W <- W * R_axis(angle), with the angle's sin/cos at `slot` of the frame's
 // arrays. For the two axes p, q after `axis` (cyclically), column p of W (column-major) becomes
@@ -121,7 +126,7 @@ void build_plan(const Skeleton& skeleton, FkPlan& plan, const double* first_row 
         step.has_position = true;
         continue;
       }
-      if (rotations_seen++ == 3) continue;
+      if (rotations_seen++ >= 3) continue;  // as joint_euler_order: the first three
       const bool fixed = !constant.empty() && constant[static_cast<std::size_t>(column)];
       if (fixed && first_row[column] == 0.0) continue;
       RotationStep& rotation = step.rotations[step.rotation_count++];
@@ -149,8 +154,8 @@ void build_plan(const Skeleton& skeleton, FkPlan& plan, const double* first_row 
       if (step.rotations[r].slot < 0) step.rotations[r].slot = static_cast<int>(plan.padded) - 1 - step.rotations[r].slot;
   if (fixed > 0) {
     for (std::size_t i = 0; i < fixed; ++i) plan.angles[plan.padded + i] = first_row[plan.constant_columns[i]];
-    kSinCos(plan.angles.data() + plan.padded, plan.sines.data() + plan.padded, plan.cosines.data() + plan.padded,
-            total - plan.padded);
+    batch_sincos(plan.angles.data() + plan.padded, plan.sines.data() + plan.padded,
+                 plan.cosines.data() + plan.padded, total - plan.padded);
   }
   plan.world_rotation.resize(9 * static_cast<std::size_t>(joints));
 }
@@ -161,7 +166,7 @@ void run_plan(const Skeleton& skeleton, FkPlan& plan, const double* frame_row, c
   const int* columns = plan.rotation_columns.data();
   double* angles = plan.angles.data();
   for (std::size_t r = 0; r < rotations; ++r) angles[r] = frame_row[columns[r]];
-  kSinCos(angles, plan.sines.data(), plan.cosines.data(), plan.padded);
+  batch_sincos(angles, plan.sines.data(), plan.cosines.data(), plan.padded);
   const double* sines = plan.sines.data();
   const double* cosines = plan.cosines.data();
   const int joints = static_cast<int>(plan.joints.size());
@@ -254,7 +259,7 @@ __attribute__((target_clones("avx2", "default"))) void run_plan_lanes(const Skel
   double* angles = lanes.angles.data();
   for (std::size_t r = 0; r < rotations; ++r)
     for (int lane = 0; lane < kLanes; ++lane) angles[kLanes * r + static_cast<std::size_t>(lane)] = rows[lane][plan.rotation_columns[r]];
-  kSinCos(angles, lanes.sines.data(), lanes.cosines.data(), kLanes * rotations);
+  batch_sincos(angles, lanes.sines.data(), lanes.cosines.data(), kLanes * rotations);
   const int joints = static_cast<int>(plan.joints.size());
   const int points = joints + (options.include_end_sites ? static_cast<int>(skeleton.end_sites.size()) : 0);
   lanes.xyz.resize(3 * static_cast<std::size_t>(points));
