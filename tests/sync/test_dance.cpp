@@ -312,8 +312,9 @@ TEST_CASE("a rig standing Y-up at rest but Z-up in its animation dances on the g
   const ClipDatabase db = select_usable_clips(std::move(inputs));
   REQUIRE(motion::guess_up_axis(db.skeleton) == motion::Axis::Y);  // the rest pose
   REQUIRE(db.up == motion::Axis::Z);                               // the animation
-  const DanceResult result = synthesize_dance(db, synthetic_music(0.52, 36));
-  REQUIRE(result.plan.segments.size() >= 3);
+  // 80 beats (about 40 s) of music against clips of 8-10 s: several segments, so several junctions.
+  const DanceResult result = synthesize_dance(db, synthetic_music(0.52, 80));
+  REQUIRE(result.plan.segments.size() >= 4);
   for (int f = 0; f < result.motion.frame_count(); ++f) {
     const double height = result.motion.channels(f, 2);
     INFO("frame " << f << " root height " << height << ", sources " << source_low << ".." << source_high);
