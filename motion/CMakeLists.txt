@@ -23,6 +23,13 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     target_link_libraries(cadence_motion PRIVATE mvec)
   endif()
 endif()
+# xxHash (Debian libxxhash-dev) for the index's content hash, used header-only (XXH_INLINE_ALL in
+# annotation.cpp): only its header is needed, at build time.
+find_path(CADENCE_XXHASH_INCLUDE_DIR xxhash.h)
+if(NOT CADENCE_XXHASH_INCLUDE_DIR)
+  message(FATAL_ERROR "xxhash.h not found: install libxxhash-dev (scripts/setup.sh does)")
+endif()
+target_include_directories(cadence_motion PRIVATE ${CADENCE_XXHASH_INCLUDE_DIR})
 set_target_properties(cadence_motion PROPERTIES EXPORT_NAME motion POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -13,6 +13,9 @@
 #include <thread>
 
 #include <nlohmann/json.hpp>
+// Header-only use (everything inline): nothing to link, for us or for consumers of the installed library.
+#define XXH_INLINE_ALL
+#include <xxhash.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -34,9 +37,9 @@ std::uint64_t fnv1a64(const char* data, std::size_t size, std::uint64_t hash = 1
   return hash;
 }
 
-std::string hash_string(std::uint64_t hash) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
+std::string hash_string(const char* algorithm, std::uint64_t hash) {
+  char buffer[48];
+  std::snprintf(buffer, sizeof buffer, "%s:%016llx", algorithm, static_cast<unsigned long long>(hash));
   return buffer;
 }
 
@@ -48,7 +51,7 @@ std::string skeleton_signature(const Skeleton& skeleton) {
     const std::string parent = std::to_string(skeleton.parents[static_cast<std::size_t>(j)]);
     hash = fnv1a64(parent.data(), parent.size() + 1, hash);
   }
-  return hash_string(hash);
+  return hash_string("fnv1a64", hash);
 }
 
 json clip_to_json(const ClipAnnotation& c) {
@@ -232,7 +235,9 @@ ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats) {
 
 std::string clip_to_json_text(const ClipAnnotation& clip) { return clip_to_json(clip).dump(1) + "\n"; }
 
-std::string content_hash(const std::string& bytes) { return hash_string(fnv1a64(bytes.data(), bytes.size())); }
+// XXH3 (64 bit) from the xxHash library: ~10x the speed of a byte-wise FNV-1a loop, which took about a
+// quarter of annotate_directory's CPU time on a database of new clips.
+std::string content_hash(const std::string& bytes) { return hash_string("xxh3-64", XXH3_64bits(bytes.data(), bytes.size())); }
 
 std::string index_to_json(const MotionIndex& index) {
   json j;

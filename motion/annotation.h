@@ -5,7 +5,7 @@
 //   { "schema": "cadence-motion-index", "schema_version": 1,
 //     "options": { "method": "stpca", "window_s": 0.75 },
 //     "clips": [ { "path": "salsa/60_01.bvh",            relative to the indexed directory, '/' separators
-//                  "size_bytes": 123, "mtime_ns": 1700000000000000000, "content_hash": "fnv1a64:<16 hex>",
+//                  "size_bytes": 123, "mtime_ns": 1700000000000000000, "content_hash": "xxh3-64:<16 hex>",
 //                  "error": null,                          or the message when the file failed (then only
 //                                                          path, size_bytes, mtime_ns, content_hash are set)
 //                  "joint_names": ["Hips", ...], "skeleton_signature": "fnv1a64:<16 hex>" (names + parents),
@@ -32,7 +32,7 @@ struct ClipAnnotation {
   std::string path;                      // relative to the indexed directory, '/' separators
   std::uintmax_t size_bytes = 0;
   std::int64_t mtime_ns = 0;             // last write time, ns since the filesystem clock's epoch
-  std::string content_hash;              // "fnv1a64:" + 16 hex digits of the file's bytes
+  std::string content_hash;              // "xxh3-64:" + 16 hex digits of the file's bytes (XXH3)
   std::string error;                     // empty on success; else the failure message (fields below unset)
   std::vector<std::string> joint_names;  // the skeleton, depth-first
   std::string skeleton_signature;        // "fnv1a64:..." of the joint names and parents
@@ -75,7 +75,8 @@ ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats);
 // One clip as a JSON object, with the keys of the index (e.g. for `cadence beats --json`).
 std::string clip_to_json_text(const ClipAnnotation& clip);
 
-// The content hash used by the index: "fnv1a64:" + 16 lower-case hex digits.
+// The content hash used by the index: "xxh3-64:" + 16 lower-case hex digits (XXH3, 64 bit, xxHash).
+// An index written with another hash (session 1 used "fnv1a64:") simply re-annotates its clips once.
 std::string content_hash(const std::string& bytes);
 
 struct AnnotateOptions {

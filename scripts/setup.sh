@@ -11,7 +11,7 @@ cd "$root"
 jobs="$(nproc 2>/dev/null || echo 2)"
 
 packages=(build-essential cmake pkg-config git
-          libeigen3-dev libsndfile1-dev libkissfft-dev libcli11-dev catch2 nlohmann-json3-dev)
+          libeigen3-dev libsndfile1-dev libkissfft-dev libcli11-dev catch2 nlohmann-json3-dev libxxhash-dev)
 if [[ "$mode" == test ]]; then
   # clang + its runtimes for the libFuzzer target; chromium for the report's browser test; blender for
   # the test that Blender's BVH importer reads the dance; aubio-tools only for the side-by-side
