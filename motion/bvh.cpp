@@ -145,8 +145,9 @@ public:
     return value;
   }
 
-  long expect_count(std::string_view what) {
-    const std::string_view token = expect_token(what);
+  long expect_count(std::string_view what) { return to_count(expect_token(what), what); }
+
+  long to_count(std::string_view token, std::string_view what) const {
     long value = 0;
     const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
     if (ec != std::errc() || end != token.data() + token.size() || value < 0)
@@ -354,15 +355,23 @@ Motion parse_bvh(std::string_view text, const std::string& name) {
   if (after == "ROOT") in.fail("expected MOTION, found a second ROOT (only one skeleton per file is supported)");
   if (after != "MOTION") in.fail("expected MOTION, found " + quote(after));
 
+  // Some exporters glue the value to its key ("Frames:343", "Time:0.0083333"); both spellings are read.
+  auto glued = [](std::string_view token, std::string_view key) {
+    return token.size() > key.size() && token.substr(0, key.size()) == key;
+  };
   const std::string_view frames_key = in.expect_token("Frames:");
-  if (frames_key != "Frames:") in.fail("expected Frames:, found " + quote(frames_key));
+  const bool frames_glued = glued(frames_key, "Frames:");
+  if (frames_key != "Frames:" && !frames_glued) in.fail("expected Frames:, found " + quote(frames_key));
   const std::size_t frames_line = in.line();
-  const long declared = in.expect_count("a frame count after Frames:");
+  const long declared = frames_glued ? in.to_count(frames_key.substr(7), "a frame count after Frames:")
+                                     : in.expect_count("a frame count after Frames:");
 
   in.expect_keyword("Frame");
   const std::string_view time_key = in.expect_token("Time:");
-  if (time_key != "Time:") in.fail("expected Time: after Frame, found " + quote(time_key));
-  const double frame_time_s = in.expect_number("a Frame Time in seconds");
+  const bool time_glued = glued(time_key, "Time:");
+  if (time_key != "Time:" && !time_glued) in.fail("expected Time: after Frame, found " + quote(time_key));
+  const double frame_time_s = time_glued ? in.to_number(time_key.substr(5), "a Frame Time in seconds")
+                                         : in.expect_number("a Frame Time in seconds");
   if (!(frame_time_s > 0.0)) in.fail("expected Frame Time > 0, found " + std::to_string(frame_time_s));
   motion.frame_time_s = frame_time_s;
   const std::string_view trailing = in.next_token_on_line();

@@ -134,6 +134,22 @@ TEST_CASE("a tab after Frames: is accepted", "[motion][bvh]") {
   CHECK(parse_bvh(text, "tab.bvh").frame_count() == 3);
 }
 
+TEST_CASE("a value glued to Frames: or Frame Time: is read; a bad glued value names its line", "[motion][bvh]") {
+  const std::string text = slurp(fixture("two_joint.bvh"));
+  const Motion reference = parse_bvh(text, "two_joint.bvh");
+  std::string glued = text;
+  glued.replace(glued.find("Frames: 3"), 9, "Frames:3");
+  const std::size_t time = glued.find("Frame Time: ");
+  glued.replace(time, 12, "Frame Time:");
+  const Motion m = parse_bvh(glued, "glued.bvh");
+  CHECK(m.frame_count() == 3);
+  CHECK(m.frame_time_s == reference.frame_time_s);
+  CHECK(m.channels == reference.channels);
+  std::string bad = text;
+  bad.replace(bad.find("Frames: 3"), 9, "Frames:3x");
+  CHECK_THROWS_WITH(parse_bvh(bad, "bad.bvh"), Catch::Contains("bad.bvh:") && Catch::Contains("'3x'"));
+}
+
 TEST_CASE("parse errors name file:line, what was expected and what was found", "[motion][bvh][errors]") {
   const std::pair<const char*, const char*> cases[] = {
       {"bad_truncated.bvh", "bad_truncated.bvh:9: expected '}' closing joint 'Chest' (opened on line 6), found end of file"},
