@@ -64,6 +64,7 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
     }
     BeatClip clip{std::move(in.name), repair_rotation_glitches(*retargeted), std::move(in.beat_times_s),
                   std::move(in.energy_per_beat)};
+    clip.beat_confidence = in.beat_confidence;
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }
@@ -536,6 +537,7 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
     in.motion = motion::read_bvh(directory / clip.path);
     in.beat_times_s = beat_times;
     if (beat_times == clip.beats.beat_times_s) in.energy_per_beat = clip.beats.energy_per_beat;
+    in.beat_confidence = std::clamp(clip.beats.confidence, 0.0, 1.0);
     if (i == reference_clip) reference_skeleton = in.motion.skeleton;
     inputs.push_back(std::move(in));
   }

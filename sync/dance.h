@@ -35,6 +35,7 @@ struct ClipInput {
   motion::Motion motion;
   std::vector<double> beat_times_s;     // motion beats (the motion's real accents), s
   std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values, or empty
+  double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
 };
 
 struct ClipDatabase {

@@ -45,7 +45,7 @@ void validate(const PlanOptions& o) {
   if (o.history_segments < 0) fail("history_segments must be >= 0");
   if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
   for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight,
-                   o.skipped_beat_penalty, o.extra_beat_penalty})
+                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty})
     if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
 }
 
@@ -74,6 +74,11 @@ struct CostModel {
     if (!(r >= lo * (1.0 - 1e-12) && r <= hi * (1.0 + 1e-12))) return kInf;
     double cost = options.speed_weight * std::abs(std::log(r)) * span +
                   options.skipped_beat_penalty * (span - 1) + options.extra_beat_penalty * (q - 1);
+    // Expected cost of a beat the output will not show: the source's beats are re-detected about as
+    // reliably as the detector was confident in them.
+    const std::size_t c = static_cast<std::size_t>(graph.clip[static_cast<std::size_t>(s)]);
+    const double confidence = c < graph.clip_confidence.size() ? graph.clip_confidence[c] : 1.0;
+    cost += options.unclear_beat_penalty * (1.0 - confidence) * span;
     if (!music_quantile.empty()) {
       double energy = 0.0;
       for (int i = 0; i < q; ++i) energy += graph.energy_quantile[static_cast<std::size_t>(s + i)];
@@ -138,6 +143,7 @@ BeatGraph build_beat_graph(const std::vector<BeatClip>& clips, const std::vector
                            " beats but the clip has " + std::to_string(clip.beat_times_s.size()));
     g.first_state.push_back(g.state_count());
     g.clip_duration_s.push_back(clip.motion.duration_s());
+    g.clip_confidence.push_back(clip.beat_confidence);
     const std::size_t n = clip.beat_times_s.size();
     for (std::size_t b = 0; b < n; ++b) {
       g.clip.push_back(static_cast<int>(c));

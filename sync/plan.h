@@ -24,6 +24,11 @@
 //               usually keeps its accent, so by default a skipped beat costs as much as a jump into
 //               recently used material with a transition cost of 0.1 body heights: the planner leaves
 //               a beat empty only when no such jump keeps it;
+//   clarity     unclear_beat_penalty * (1 - c) per music beat interval, c the detector's confidence in
+//               the source clip's beats (BeatGraph::clip_confidence): an unsure beat is, in expectation,
+//               that share of a certain miss (so unclear_beat_penalty = skipped_beat_penalty). Clips with
+//               clear, regular beats are preferred; a low-confidence clip still plays where nothing else
+//               fits the band;
 //   intensity   intensity_weight * |q_music - q_motion| per music beat interval: quantiles (ranks in
 //               [0, 1]) of the music's onset strength at the beat and of the motion energy of the source
 //               interval, so loud beats get energetic motion whatever the units;
@@ -66,6 +71,10 @@ struct PlanOptions {
                                        // a jump into recent material with a 0.1 transition costs
                                        // (jump_penalty + reuse_penalty + transition_weight * 0.1)
   double extra_beat_penalty = 0.1;    // per motion beat played between music beats (a 2:1 step)
+  double unclear_beat_penalty = 1.35;  // per music beat, times (1 - the source clip's beat confidence):
+                                       // a beat the detector was unsure of is re-detected in the output
+                                       // about as rarely, so it costs that share of a certain miss
+                                       // (= skipped_beat_penalty)
   double intensity_weight = 0.3;    // per unit of quantile difference per beat interval
   double reuse_penalty = 0.6;       // per jump into recently used material
   int history_segments = 16;        // how far back reuse is checked, segments
@@ -90,6 +99,8 @@ struct BeatGraph {
   std::vector<double> energy_quantile;     // per state: quantile of the energy of beat -> beat + 1 (the
                                            // last beat of a clip repeats the previous value)
   std::vector<double> clip_duration_s;     // per clip
+  std::vector<double> clip_confidence;     // per clip: the detector's confidence in its beats, [0, 1]
+                                           // (empty: 1 for every clip)
   std::vector<int> first_state;            // per clip, plus one past the end
   std::vector<std::vector<Jump>> jumps;    // per state, cheapest first
   int state_count() const { return static_cast<int>(clip.size()); }

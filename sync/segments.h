@@ -30,6 +30,7 @@ struct BeatClip {
   std::vector<double> beat_times_s;     // motion beats, s from frame 0, strictly increasing
   std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values (between consecutive beats), or
                                         // empty (then computed from the motion by compute_beat_energy)
+  double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
 };
 
 // True when both skeletons have the same set of joint names.

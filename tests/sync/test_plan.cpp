@@ -205,3 +205,31 @@ TEST_CASE("the reuse penalty makes the planner prefer fresh material", "[sync][p
   REQUIRE(reused_beats(plan_dance(g, music, no_penalty)) > 0);
   REQUIRE(reused_beats(plan_dance(g, music, penalty)) == 0);
 }
+
+TEST_CASE("of two clips alike but for the detector's confidence, the clear one is played", "[sync][plan]") {
+  std::vector<double> beats;
+  for (int i = 0; i < 20; ++i) beats.push_back(0.5 * i);
+  MusicBeats music;
+  for (int i = 0; i < 15; ++i) music.beat_times_s.push_back(0.5 * i);
+  music.duration_s = 7.1;
+  for (int clear : {0, 1}) {
+    BeatGraph g = tiny_graph({beats, beats}, {std::vector<double>(20, 0.5), std::vector<double>(20, 0.5)}, {});
+    g.clip_confidence = {clear == 0 ? 0.9 : 0.3, clear == 1 ? 0.9 : 0.3};
+    const PlanOptions options = exact_options();
+    const DancePlan plan = plan_dance(g, music, options);
+    INFO("the clear clip is clip " << clear);
+    REQUIRE(plan.segments.size() == 1);
+    REQUIRE(plan.segments.front().clip == clear);
+    // The term is part of the plan's cost: 14 intervals at (1 - 0.9).
+    PlanOptions without = options;
+    without.unclear_beat_penalty = 0.0;
+    REQUIRE(plan_cost(g, music, plan, options) - plan_cost(g, music, plan, without) ==
+            Approx(14 * options.unclear_beat_penalty * 0.1));
+  }
+  // Without confidences (a hand-made graph) every clip counts as clear.
+  const BeatGraph g = tiny_graph({beats}, {std::vector<double>(20, 0.5)}, {});
+  PlanOptions without = exact_options();
+  without.unclear_beat_penalty = 0.0;
+  const DancePlan plan = plan_dance(g, music, exact_options());
+  REQUIRE(plan_cost(g, music, plan, exact_options()) == Approx(plan_cost(g, music, plan, without)));
+}
