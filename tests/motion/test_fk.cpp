@@ -28,6 +28,29 @@ std::string order_bvh(const std::string& order) {
          "   OFFSET 0 0 0\n  }\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n10 20 30 90 90 90 0 0 0\n";
 }
 
+// Reference FK of frame f, joint by joint with Eigen transforms (no End Sites): each joint's world
+// transform = parent's * translate(OFFSET, or its position channels) * rotate(its Euler angles).
+std::vector<Eigen::Affine3d> reference_world(const Motion& m, int f) {
+  const Skeleton& s = m.skeleton;
+  std::vector<Eigen::Affine3d> world(static_cast<std::size_t>(s.joint_count()));
+  for (int j = 0; j < s.joint_count(); ++j) {
+    Eigen::Vector3d t = s.offsets[static_cast<std::size_t>(j)];
+    const auto pos = position_columns(s, j);
+    for (int a = 0; a < 3; ++a)
+      if (pos[static_cast<std::size_t>(a)] >= 0) t[a] = m.channels(f, pos[static_cast<std::size_t>(a)]);
+    const auto rot = rotation_columns(s, j);
+    Eigen::Vector3d angles = Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a)
+      if (rot[static_cast<std::size_t>(a)] >= 0) angles[a] = m.channels(f, rot[static_cast<std::size_t>(a)]);
+    Eigen::Affine3d local = Eigen::Affine3d::Identity();
+    local.translate(t);
+    local.rotate(euler_to_matrix(joint_euler_order(s, j), angles));
+    const int parent = s.parents[static_cast<std::size_t>(j)];
+    world[static_cast<std::size_t>(j)] = parent < 0 ? local : world[static_cast<std::size_t>(parent)] * local;
+  }
+  return world;
+}
+
 }  // namespace
 
 TEST_CASE("FK matches hand-computed positions for all six rotation orders", "[motion][fk]") {
@@ -81,24 +104,10 @@ TEST_CASE("FK agrees with a direct product of Eigen transforms on a random pose"
   for (Eigen::Index i = 0; i < m.channels.size(); ++i) m.channels.data()[i] = value(rng);
   const PointMatrix p = forward_kinematics(m);
   const Skeleton& s = m.skeleton;
-  std::vector<Eigen::Affine3d> world(static_cast<std::size_t>(s.joint_count()));
   for (int f = 0; f < m.frame_count(); ++f) {
-    for (int j = 0; j < s.joint_count(); ++j) {
-      Eigen::Vector3d t = s.offsets[static_cast<std::size_t>(j)];
-      const auto pos = position_columns(s, j);
-      for (int a = 0; a < 3; ++a)
-        if (pos[static_cast<std::size_t>(a)] >= 0) t[a] = m.channels(f, pos[static_cast<std::size_t>(a)]);
-      const auto rot = rotation_columns(s, j);
-      Eigen::Vector3d angles = Eigen::Vector3d::Zero();
-      for (int a = 0; a < 3; ++a)
-        if (rot[static_cast<std::size_t>(a)] >= 0) angles[a] = m.channels(f, rot[static_cast<std::size_t>(a)]);
-      Eigen::Affine3d local = Eigen::Affine3d::Identity();
-      local.translate(t);
-      local.rotate(euler_to_matrix(joint_euler_order(s, j), angles));
-      const int parent = s.parents[static_cast<std::size_t>(j)];
-      world[static_cast<std::size_t>(j)] = parent < 0 ? local : world[static_cast<std::size_t>(parent)] * local;
+    const std::vector<Eigen::Affine3d> world = reference_world(m, f);
+    for (int j = 0; j < s.joint_count(); ++j)
       CHECK((point(p, f, j) - world[static_cast<std::size_t>(j)].translation()).norm() < 1e-9);
-    }
     for (std::size_t e = 0; e < s.end_sites.size(); ++e) {
       const Eigen::Vector3d expected = world[static_cast<std::size_t>(s.end_sites[e].parent)] * s.end_sites[e].offset;
       CHECK((point(p, f, s.joint_count() + static_cast<int>(e)) - expected).norm() < 1e-9);
@@ -162,23 +171,9 @@ TEST_CASE("FK with clip-constant rotations (zero and non-zero) equals the per-fr
   for (int f = 0; f < frames; ++f) {
     pose_points(s, m.channels.row(f).data(), FkOptions{}, out.data());
     for (std::size_t i = 0; i < out.size(); ++i) CHECK(out[i] == p(f, static_cast<Eigen::Index>(i)));
-    std::vector<Eigen::Affine3d> world(static_cast<std::size_t>(s.joint_count()));
-    for (int j = 0; j < s.joint_count(); ++j) {
-      Eigen::Vector3d t = s.offsets[static_cast<std::size_t>(j)];
-      const auto pos = position_columns(s, j);
-      for (int a = 0; a < 3; ++a)
-        if (pos[static_cast<std::size_t>(a)] >= 0) t[a] = m.channels(f, pos[static_cast<std::size_t>(a)]);
-      const auto rot = rotation_columns(s, j);
-      Eigen::Vector3d angles = Eigen::Vector3d::Zero();
-      for (int a = 0; a < 3; ++a)
-        if (rot[static_cast<std::size_t>(a)] >= 0) angles[a] = m.channels(f, rot[static_cast<std::size_t>(a)]);
-      Eigen::Affine3d local = Eigen::Affine3d::Identity();
-      local.translate(t);
-      local.rotate(euler_to_matrix(joint_euler_order(s, j), angles));
-      const int parent = s.parents[static_cast<std::size_t>(j)];
-      world[static_cast<std::size_t>(j)] = parent < 0 ? local : world[static_cast<std::size_t>(parent)] * local;
+    const std::vector<Eigen::Affine3d> world = reference_world(m, f);
+    for (int j = 0; j < s.joint_count(); ++j)
       CHECK((point(p, f, j) - world[static_cast<std::size_t>(j)].translation()).norm() < 1e-12);
-    }
   }
 }
 
