@@ -23,6 +23,39 @@
 #include "sync/metrics.h"
 
 namespace cadence::sync {
+namespace {
+
+// A rig, for the synthesizer, is a set of joint names (same_joint_names): its key is the sorted names,
+// one per line.
+std::string name_set_key(std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  std::string key;
+  for (const std::string& n : names) key += n + '\n';
+  return key;
+}
+
+// The default output rig: of the clips with at least 2 beats (beat_counts[i] >= 2), the first clip of the
+// rig (keys[i]) whose clips hold the most beats, ties going to the rig met first; keys.size() when no
+// clip qualifies. `rigs` counts the rigs among them.
+struct RigChoice {
+  std::size_t clip = 0;
+  std::size_t beats = 0;
+  int rigs = 0;
+};
+RigChoice rig_with_most_beats(const std::vector<std::string>& keys, const std::vector<std::size_t>& beat_counts) {
+  std::map<std::string, std::size_t> beats_per_rig;
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (beat_counts[i] >= 2) beats_per_rig[keys[i]] += beat_counts[i];
+  RigChoice choice{keys.size(), 0, static_cast<int>(beats_per_rig.size())};
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (beat_counts[i] < 2 || !seen.insert(keys[i]).second) continue;
+    if (beats_per_rig[keys[i]] > choice.beats) choice = {i, beats_per_rig[keys[i]], choice.rigs};
+  }
+  return choice;
+}
+
+}  // namespace
 
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton) {
   ClipDatabase db;
@@ -31,23 +64,16 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
     db.skeleton = *skeleton;
     reference_name = "the --skeleton file";
   } else {
-    // The rig whose clips with 2 beats or more hold the most beats (ties: the rig met first).
-    std::size_t best_beats = 0;
-    for (std::size_t i = 0; i < inputs.size(); ++i) {
-      if (inputs[i].beat_times_s.size() < 2) continue;
-      std::size_t total = 0;
-      bool met_before = false;
-      for (std::size_t k = 0; k < inputs.size(); ++k) {
-        if (inputs[k].beat_times_s.size() < 2 || !same_joint_names(inputs[k].motion.skeleton, inputs[i].motion.skeleton))
-          continue;
-        if (k < i) met_before = true;
-        total += inputs[k].beat_times_s.size();
-      }
-      if (!met_before && total > best_beats) {
-        best_beats = total;
-        db.skeleton = inputs[i].motion.skeleton;
-        reference_name = inputs[i].name;
-      }
+    std::vector<std::string> keys;
+    std::vector<std::size_t> beat_counts;
+    for (const ClipInput& in : inputs) {
+      keys.push_back(name_set_key(in.motion.skeleton.names));
+      beat_counts.push_back(in.beat_times_s.size());
+    }
+    const RigChoice choice = rig_with_most_beats(keys, beat_counts);
+    if (choice.clip < inputs.size()) {
+      db.skeleton = inputs[choice.clip].motion.skeleton;
+      reference_name = inputs[choice.clip].name;
     }
   }
   for (ClipInput& in : inputs) {
@@ -468,48 +494,30 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
   std::vector<std::vector<double>> beats(index.clips.size());
   for (std::size_t i = 0; i < index.clips.size(); ++i)
     if (index.clips[i].error.empty()) beats[i] = planning_beats(index.clips[i].beats, index.clips[i].frame_time_s);
-  auto same_names = [](const std::vector<std::string>& a, const std::set<std::string>& names) {
-    return a.size() == names.size() && std::all_of(a.begin(), a.end(), [&](const std::string& n) { return names.count(n) > 0; });
-  };
-  std::set<std::string> names;
+  std::string reference_key;
   std::string reference = "the --skeleton file";
   std::string choice;
   std::size_t reference_clip = index.clips.size();
   if (skeleton != nullptr) {
-    names.insert(skeleton->names.begin(), skeleton->names.end());
+    reference_key = name_set_key(skeleton->names);
   } else {
-    // The rig (skeleton signature) whose usable clips hold the most motion beats; ties: the first in
-    // index order. Its first clip in index order gives the output skeleton.
-    // Usable clips are those with the rig's set of joint names: sum the beats per name set first.
-    auto name_set_key = [](std::vector<std::string> joint_names) {
-      std::sort(joint_names.begin(), joint_names.end());
-      std::string key;
-      for (const std::string& n : joint_names) key += n + '\n';
-      return key;
-    };
-    std::map<std::string, std::size_t> beats_per_name_set;
-    for (std::size_t i = 0; i < index.clips.size(); ++i)
-      if (beats[i].size() >= 2) beats_per_name_set[name_set_key(index.clips[i].joint_names)] += beats[i].size();
-    std::set<std::string> seen;
-    std::size_t best_beats = 0;
-    int rigs = 0;
+    // The rig whose usable clips hold the most motion beats (rig_with_most_beats); its first clip in
+    // index order gives the output skeleton.
+    std::vector<std::string> keys;
+    std::vector<std::size_t> beat_counts;
     for (std::size_t i = 0; i < index.clips.size(); ++i) {
-      const motion::ClipAnnotation& clip = index.clips[i];
-      if (beats[i].size() < 2 || !seen.insert(clip.skeleton_signature).second) continue;
-      ++rigs;
-      const std::size_t total = beats_per_name_set[name_set_key(clip.joint_names)];
-      if (total > best_beats) {
-        best_beats = total;
-        reference_clip = i;
-      }
+      keys.push_back(name_set_key(index.clips[i].joint_names));
+      beat_counts.push_back(beats[i].size());
     }
-    if (reference_clip < index.clips.size()) {
+    const RigChoice rig = rig_with_most_beats(keys, beat_counts);
+    if (rig.clip < index.clips.size()) {
+      reference_clip = rig.clip;
       const motion::ClipAnnotation& clip = index.clips[reference_clip];
-      names.insert(clip.joint_names.begin(), clip.joint_names.end());
+      reference_key = keys[reference_clip];
       reference = clip.path;
       std::ostringstream msg;
       msg << "output skeleton: the rig of " << clip.path << " (" << clip.joint_names.size() << " joints), whose usable clips hold "
-          << best_beats << " motion beats, the most of " << rigs << (rigs == 1 ? " rig" : " rigs")
+          << rig.beats << " motion beats, the most of " << rig.rigs << (rig.rigs == 1 ? " rig" : " rigs")
           << " (--skeleton picks another)";
       choice = msg.str();
     }
@@ -528,7 +536,7 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
       warnings.push_back(clip.path + ": skipped, only " + std::to_string(beat_times.size()) + " motion beats");
       continue;
     }
-    if (!same_names(clip.joint_names, names)) {
+    if (name_set_key(clip.joint_names) != reference_key) {
       warnings.push_back(clip.path + ": skipped, its joint names differ from the output skeleton's (" + reference + ")");
       continue;
     }
