@@ -71,14 +71,13 @@ if action is None:
 # One key per BVH frame on every curve, on consecutive Blender frames from frame_start.
 first, last = action.frame_range
 imported_frames = int(round(last - first)) + 1
-keys = {len(fc.keyframe_points) for fc in action.fcurves}
-if keys != {frames} or imported_frames != frames:
+key_counts = {len(fc.keyframe_points) for fc in action.fcurves}
+if key_counts != {frames} or imported_frames != frames:
     fail("the action holds %s keyframes per curve over %d frames (%g..%g), the file %d frames"
-         % (sorted(keys), imported_frames, first, last, frames))
+         % (sorted(key_counts), imported_frames, first, last, frames))
 # The importer extends the scene to frame_start + frames (its own convention, one frame past the last key).
 if scene.frame_end < last:
     fail("the scene ends at frame %d, before the last key %g" % (scene.frame_end, last))
-keys = frames
 
 # The root's world position, as Blender evaluates it, against the file.
 pos_index = {c[0].lower(): i for i, c in enumerate(root_channels) if c.lower().endswith("position")}
@@ -96,4 +95,4 @@ if len(pos_index) == 3:
     if worst > 1e-3 * scale:
         fail("root position differs from the file by %g (scale %g)" % (worst, scale))
     print("blender-import: root position matches the file within %.3g" % worst)
-print("blender-import: ok %s: %d bones, %d frames, %d keyframes per curve" % (path, len(bones), imported_frames, keys))
+print("blender-import: ok %s: %d bones, %d frames, %d keyframes per curve" % (path, len(bones), imported_frames, frames))
