@@ -60,7 +60,7 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
 std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s);
 
 // The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
-// (skeleton_signature in the index) whose usable clips - index entries without error, with at least 2
+// (its set of joint names, as clips are matched) whose usable clips - index entries without error, with at least 2
 // planning beats and the rig's joint names - hold the most planning beats (ties: the rig met first in
 // index order), taken from its first clip in index order; the choice is described in skeleton_choice.
 // Clips whose entry failed, with fewer than 2 beats or other joint names are skipped with a warning
