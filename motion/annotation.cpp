@@ -77,6 +77,7 @@ json clip_to_json(const ClipAnnotation& c) {
   j["beat_period_s"] = b.beat_period_s;
   j["confidence"] = b.confidence;
   j["component"] = b.component;
+  j["window_s"] = b.window_s;
   j["beat_frames"] = b.beat_frames;
   j["beat_times_s"] = b.beat_times_s;
   j["coarse_beat_frames"] = b.coarse_beat_frames;
@@ -163,6 +164,7 @@ ClipAnnotation clip_from_json(const json& j, const Reader& r, const std::string&
   b.beat_period_s = r.number(j, "beat_period_s", where);
   b.confidence = r.number(j, "confidence", where);
   b.component = static_cast<int>(r.integer(j, "component", where));
+  b.window_s = r.number(j, "window_s", where);
   b.beat_frames = r.array<int>(j, "beat_frames", where);
   b.beat_times_s = r.array<double>(j, "beat_times_s", where);
   b.coarse_beat_frames = r.array<int>(j, "coarse_beat_frames", where);

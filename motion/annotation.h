@@ -1,9 +1,9 @@
 // The motion database index: every *.bvh below a directory annotated with its motion beats
 // (motion/motion_beats.h), stored as JSON. Written by `cadence annotate`, read by the synthesizer.
 //
-// JSON schema (schema_version 1), units in key names:
-//   { "schema": "cadence-motion-index", "schema_version": 1,
-//     "options": { "method": "stpca", "window_s": 0.75 },
+// JSON schema (schema_version 2), units in key names:
+//   { "schema": "cadence-motion-index", "schema_version": 2,
+//     "options": { "method": "stpca", "window_s": 0 },      0: the automatic window (motion_beats.h)
 //     "clips": [ { "path": "salsa/60_01.bvh",            relative to the indexed directory, '/' separators
 //                  "size_bytes": 123, "mtime_ns": 1700000000000000000, "content_hash": "xxh3-64:<16 hex>",
 //                  "error": null,                          or the message when the file failed (then only
@@ -11,7 +11,8 @@
 //                  "joint_names": ["Hips", ...], "skeleton_signature": "fnv1a64:<16 hex>" (names + parents),
 //                  "fps": 120.0, "frame_time_s": 0.008333, "frames": 343, "duration_s": 2.85,
 //                  "method": "stpca", "tempo_bpm": 108.4, "beat_period_s": 0.553, "confidence": 0.98,
-//                  "component": 1, "beat_frames": [...], "beat_times_s": [...], "coarse_beat_frames": [...],
+//                  "component": 1, "window_s": 1.02,        the ST-PCA window used (median over frames)
+//                  "beat_frames": [...], "beat_times_s": [...], "coarse_beat_frames": [...],
 //                  "sections": [ { "start_s", "end_s", "tempo_bpm", "confidence" } ],
 //                  "energy_per_beat": [...] } ] }             clips sorted by path
 #pragma once
@@ -26,7 +27,9 @@
 
 namespace cadence::motion {
 
-constexpr int kIndexSchemaVersion = 1;
+// 2: the automatic window and beat tracking (session 3), and the clips' "window_s". An index of another
+// version is not read (the CLI then annotates every clip again).
+constexpr int kIndexSchemaVersion = 2;
 
 struct ClipAnnotation {
   std::string path;                      // relative to the indexed directory, '/' separators

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -23,8 +24,26 @@ using Eigen::VectorXd;
 constexpr double kKeptVariance = 0.999;
 // Orthogonal-iteration steps per frame; warm-started from the previous frame's vectors.
 constexpr int kTrackingIterations = 2;
-// Detrending window for the curve's standard deviation (the hysteresis unit), seconds.
-constexpr double kDetrendWindowS = 2.0;
+// Detrending window for the curve's standard deviation (the hysteresis unit), in ST-PCA windows
+// (2 s at a 0.75 s window).
+constexpr double kDetrendWindows = 8.0 / 3.0;
+// Window used for a clip without movement (its curve has no beats anyway), seconds.
+constexpr double kStillWindowS = 0.75;
+// Automatic window (automatic_half_widths): velocities over the frames nearest this lag, seconds; the
+// window's range, in beat periods at the ends of the tempo range; the span of the local statistics, in
+// windows; the passes that localize it.
+constexpr double kVelocityLagS = 1.0 / 30.0;
+constexpr double kWindowRangeBeats = 2.0;
+constexpr double kLocalSpanWindows = 2.0;
+constexpr int kLocalWindowPasses = 2;
+// Beat tracking (track_beats): cost per squared log deviation of an interval from k * TB, per grid
+// point skipped, and of restarting the chain after a gap; the longest gap bridged, in TB; the closest
+// two beats may be, in TB. A beat earns 1.
+constexpr double kTrackTightness = 30.0;  // an interval 20 % off TB costs one beat
+constexpr double kTrackSkipCost = 0.5;
+constexpr double kTrackRestartCost = 1.5;
+constexpr int kTrackMaxSkip = 3;
+constexpr double kTrackMinSpacing = 0.6;
 // Width of the interval histogram's Gaussian kernel, on log interval (about 5 %).
 constexpr double kHistogramWidth = 0.05;
 // Beats within this share of TB from the grid are inliers (the inner half of the nearest-point range).
@@ -42,14 +61,14 @@ struct Extremum {
 
 void check_motion_beat_options(const MotionBeatOptions& o) {
   auto fail = [](const std::string& what) { throw ParameterError("motion beats: " + what); };
-  if (!(o.window_s > 0.0) || !std::isfinite(o.window_s))
-    fail("window_s=" + std::to_string(o.window_s) + " must be > 0");
+  if (!(o.window_s >= 0.0) || !std::isfinite(o.window_s))
+    fail("window_s=" + std::to_string(o.window_s) + " must be >= 0 (0: automatic)");
   if (o.max_component < 1 || o.max_component > 6)
     fail("max_component=" + std::to_string(o.max_component) + " must be in [1, 6]");
   if (o.component < 0 || o.component > 6) fail("component=" + std::to_string(o.component) + " must be in [0, 6]");
   if (!(o.component_margin >= 0.0)) fail("component_margin=" + std::to_string(o.component_margin) + " must be >= 0");
-  if (!(o.smoothing_s >= 0.0) || !std::isfinite(o.smoothing_s))
-    fail("smoothing_s=" + std::to_string(o.smoothing_s) + " must be >= 0");
+  if (!(o.smoothing >= 0.0) || !std::isfinite(o.smoothing))
+    fail("smoothing=" + std::to_string(o.smoothing) + " must be >= 0");
   if (!(o.hysteresis > 0.0) || !std::isfinite(o.hysteresis))
     fail("hysteresis=" + std::to_string(o.hysteresis) + " must be > 0");
   if (!(o.min_tempo_bpm > 0.0) || !(o.max_tempo_bpm > o.min_tempo_bpm) || !std::isfinite(o.max_tempo_bpm))
@@ -246,7 +265,7 @@ template <int K>
 
 // The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the
 // ld rows used; see padded_length). Cloned for AVX2, picked at load time on CPUs that have it.
-__attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, int half) {
+__attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, const std::vector<double>& halves) {
   const int n = static_cast<int>(zt.cols());
   const int ld = static_cast<int>(zt.rows());
   const double* frames = zt.data();
@@ -258,6 +277,11 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
   double mean_dot[6];
   int lo = 0, hi = -1;
   for (int t = 0; t < n; ++t) {
+    // The window is t +- half frames, half real: frames t +- floor(half) fully, the next two with the
+    // weight of the fraction (so the window changes continuously with its length).
+    const double half_frames = halves[static_cast<std::size_t>(t)];
+    const int half = static_cast<int>(half_frames);
+    const double edge = half_frames - half;
     const int new_lo = std::max(0, t - half), new_hi = std::min(n - 1, t + half);
     // Frames enter before they leave, one at a time (the sums then see the same operations in the
     // same order whatever the window does at the clip's ends).
@@ -267,9 +291,14 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
       const double* b = (a == nullptr || fuse) && lo < new_lo ? frames + static_cast<std::size_t>(ld) * lo++ : nullptr;
       slide_window(s2.data(), s1.data(), r, ld, a, b);
     }
-    const double count = hi - lo + 1;
+    const double* edge_lo = edge > 0.0 && lo > 0 && lo == t - half ? frames + static_cast<std::size_t>(ld) * (lo - 1) : nullptr;
+    const double* edge_hi = edge > 0.0 && hi + 1 < n && hi == t + half ? frames + static_cast<std::size_t>(ld) * (hi + 1) : nullptr;
+    const double count = hi - lo + 1 + (edge_lo ? edge : 0.0) + (edge_hi ? edge : 0.0);
     const double inverse_count = 1.0 / count;
-    for (int i = 0; i < ld; ++i) mean[static_cast<std::size_t>(i)] = s1[static_cast<std::size_t>(i)] * inverse_count;
+    for (int i = 0; i < ld; ++i) mean[static_cast<std::size_t>(i)] = s1[static_cast<std::size_t>(i)];
+    if (edge_lo) scale_add(mean.data(), mean.data(), 1.0, edge_lo, edge, ld);
+    if (edge_hi) scale_add(mean.data(), mean.data(), 1.0, edge_hi, edge, ld);
+    for (int i = 0; i < ld; ++i) mean[static_cast<std::size_t>(i)] *= inverse_count;
     if (t == 0) {
       const Eigen::Map<const MatrixXd, 0, Eigen::OuterStride<>> s2_map(s2.data(), r, r, Eigen::OuterStride<>(ld));
       const Eigen::Map<const VectorXd> mean_map(mean.data(), r);
@@ -291,6 +320,12 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
           default: symmetric_times<3>(s2.data(), r, ld, v.data() + ld * j, w.data() + ld * j); break;
         }
       }
+      for (int j = 0; j < k; ++j) {
+        double* wj = w.data() + ld * j;
+        const double* vj = v.data() + ld * j;
+        if (edge_lo) scale_add(wj, wj, 1.0, edge_lo, edge * dot(edge_lo, vj, ld), ld);
+        if (edge_hi) scale_add(wj, wj, 1.0, edge_hi, edge * dot(edge_hi, vj, ld), ld);
+      }
       for (int j = 0; j < k; ++j) mean_dot[j] = dot(mean.data(), v.data() + ld * j, ld);
       for (int j = 0; j < k; ++j)
         scale_add(v.data() + ld * j, w.data() + ld * j, inverse_count, mean.data(), -mean_dot[j], ld);
@@ -310,18 +345,106 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
   return curves;
 }
 
+// Rice's mean period of the mean-removed points z over frames [a, b]: T = 2 pi sigma_x / sigma_v,
+// the variances summed over all coordinates, sigma_v from the displacement over `lag` frames (both
+// about their means over the span). From prefix sums: p1/p2 of z and |z|^2, q1/q2 of the velocity
+// u(t) = (z(t + lag) - z(t)) / (lag dt) and |u|^2 (m = n - lag velocities).
+struct PeriodSums {
+  MatrixXd p1, q1;
+  VectorXd p2, q2;
+  int n = 0, m = 0;
+  double period(int a, int b) const {
+    const double count = b - a + 1;
+    const double vx = (p2[b + 1] - p2[a]) / count - ((p1.row(b + 1) - p1.row(a)) / count).squaredNorm();
+    const int va = std::min(a, m - 1), vb = std::min(b, m - 1);
+    const double vcount = vb - va + 1;
+    const double vv = (q2[vb + 1] - q2[va]) / vcount - ((q1.row(vb + 1) - q1.row(va)) / vcount).squaredNorm();
+    return vx > 0.0 && vv > 0.0 ? 2.0 * std::numbers::pi * std::sqrt(vx / vv) : 0.0;
+  }
+};
+
+// The automatic window, per frame: the local mean period of the motion. T = 2 pi sigma_x / sigma_v is
+// Rice's mean period of a stationary signal (one cycle of a sinusoid); here over all coordinates of
+// the mean-removed points z (frames x dims), the velocity from the displacement over the frames
+// nearest kVelocityLagS (so 30, 60 and 120 fps takes of one motion are measured alike, and mocap
+// jitter at 120 fps does not shorten the window). Local: T(t) over the frames t +- T (a span of
+// kLocalSpanWindows windows), in two passes from the clip's T. A whole-clip T is dominated by the
+// slowest changes of a long take (a 37 s salsa: 2.2 s, its 5 s pieces 1.3-1.8 s), which a
+// synthesized dance made of its pieces does not have; the local T describes each piece alike. T
+// scales with the motion's speed, and so do the smoothing and the detrending (fractions of the
+// window): the detector is speed-equivariant by construction. Clamped to two beat periods at the ends
+// of the tempo range (0.4-4 s at 30-300 BPM): a slow, large sway of the whole body would otherwise set
+// a window of many seconds, in which the faster beat of the legs is lost (test_motion_beats.cpp,
+// component choice: 11 s unclamped). Returns the half-widths in frames (real: the window's edge
+// frames are weighted by the fraction), changing by at most one frame per frame, so the sliding
+// window's ends never move backwards.
+std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame_time_s, const MotionBeatOptions& o) {
+  const int n = static_cast<int>(z.rows());
+  const int r = static_cast<int>(z.cols());
+  const int lag = std::max(1, static_cast<int>(std::lround(kVelocityLagS / frame_time_s)));
+  const double lo_window = kWindowRangeBeats * bpm_to_period_s(o.max_tempo_bpm);
+  const double hi_window = kWindowRangeBeats * bpm_to_period_s(o.min_tempo_bpm);
+  std::vector<double> window(static_cast<std::size_t>(n), kStillWindowS);
+  if (n > lag + 1) {
+    PeriodSums sums;
+    sums.n = n;
+    sums.m = n - lag;
+    sums.p1 = MatrixXd::Zero(n + 1, r);
+    sums.p2 = VectorXd::Zero(n + 1);
+    sums.q1 = MatrixXd::Zero(sums.m + 1, r);
+    sums.q2 = VectorXd::Zero(sums.m + 1);
+    const double lag_s = lag * frame_time_s;
+    for (int t = 0; t < n; ++t) {
+      const Eigen::RowVectorXd x = z.row(t).cast<double>();
+      sums.p1.row(t + 1) = sums.p1.row(t) + x;
+      sums.p2[t + 1] = sums.p2[t] + x.squaredNorm();
+      if (t < sums.m) {
+        const Eigen::RowVectorXd u = (z.row(t + lag).cast<double>() - x) / lag_s;
+        sums.q1.row(t + 1) = sums.q1.row(t) + u;
+        sums.q2[t + 1] = sums.q2[t] + u.squaredNorm();
+      }
+    }
+    const double clip_period = sums.period(0, n - 1);
+    if (clip_period > 0.0) {
+      std::fill(window.begin(), window.end(), std::clamp(clip_period, lo_window, hi_window));
+      std::vector<double> next(window.size());
+      // Two passes: the span from the clip's period, then from the first pass's local one. (Iterated
+      // further, the map does not settle everywhere: some frames alternate between two values.)
+      for (int pass = 0; pass < kLocalWindowPasses; ++pass) {
+        for (int t = 0; t < n; ++t) {
+          const double w = window[static_cast<std::size_t>(t)];
+          const int h = std::max(lag, static_cast<int>(std::lround(seconds_to_frames(kLocalSpanWindows * w / 2.0, frame_time_s))));
+          const double period = sums.period(std::max(0, t - h), std::min(n - 1, t + h));
+          next[static_cast<std::size_t>(t)] = period > 0.0 ? std::clamp(period, lo_window, hi_window) : w;
+        }
+        window.swap(next);
+      }
+    }
+  }
+  std::vector<double> halves(static_cast<std::size_t>(n));
+  for (int t = 0; t < n; ++t)
+    halves[static_cast<std::size_t>(t)] =
+        std::clamp(seconds_to_frames(window[static_cast<std::size_t>(t)] / 2.0, frame_time_s), 1.0, static_cast<double>(n));
+  for (int t = 1; t < n; ++t)
+    halves[static_cast<std::size_t>(t)] = std::min(halves[static_cast<std::size_t>(t)], halves[static_cast<std::size_t>(t - 1)] + 1.0);
+  for (int t = n - 2; t >= 0; --t)
+    halves[static_cast<std::size_t>(t)] = std::min(halves[static_cast<std::size_t>(t)], halves[static_cast<std::size_t>(t + 1)] + 1.0);
+  return halves;
+}
+
 struct ComponentResult {
   VectorXd curve;
   std::vector<Extremum> extrema;  // coarse beats
   BeatGrid grid;
 };
 
-ComponentResult analyse_curve(const VectorXd& raw_curve, double frame_time_s, double smoothing_s,
+// smoothing_s: the Gaussian's sigma; detrend_s: the moving average removed before the curve's std.
+ComponentResult analyse_curve(const VectorXd& raw_curve, double frame_time_s, double smoothing_s, double detrend_s,
                               const MotionBeatOptions& o, double scale, bool minima_only) {
   ComponentResult result;
   result.curve = raw_curve;
   const VectorXd smooth = gaussian_smooth(raw_curve, seconds_to_frames(smoothing_s, frame_time_s));
-  const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(kDetrendWindowS / 2.0, frame_time_s))));
+  const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(detrend_s / 2.0, frame_time_s))));
   const VectorXd flat = detrend(smooth, half);
   const double sigma = std::sqrt(flat.squaredNorm() / static_cast<double>(flat.size()));
   // A still clip has a curve of rounding noise; it has no beats.
@@ -386,6 +509,50 @@ bool parse_beat_method(const std::string& name, BeatMethod& out_method) {
       return true;
     }
   return false;
+}
+
+std::vector<int> track_beats(const std::vector<double>& t, const std::vector<double>& period_s) {
+  const int n = static_cast<int>(t.size());
+  if (period_s.size() != t.size())
+    throw ParameterError("track_beats: " + std::to_string(period_s.size()) + " periods for " + std::to_string(n) +
+                         " beats");
+  std::vector<double> score(static_cast<std::size_t>(n), 0.0);
+  std::vector<int> from(static_cast<std::size_t>(n), -1);
+  // best_before[i]: the index of the best score among 0..i (for restarts).
+  std::vector<int> best_before(static_cast<std::size_t>(n), -1);
+  int restart_end = 0;  // beats [0, restart_end) are at least kTrackMinSpacing * TB before t[i]
+  for (int i = 0; i < n; ++i) {
+    const double tb = period_s[static_cast<std::size_t>(i)];
+    double best = 1.0;  // a chain starting here
+    int arg = -1;
+    if (tb > 0.0) {
+      while (restart_end < i && t[static_cast<std::size_t>(restart_end)] <= t[static_cast<std::size_t>(i)] - kTrackMinSpacing * tb)
+        ++restart_end;
+      if (restart_end > 0) {
+        const int j = best_before[static_cast<std::size_t>(restart_end - 1)];
+        const double s = score[static_cast<std::size_t>(j)] + 1.0 - kTrackRestartCost;
+        if (s > best) best = s, arg = j;
+      }
+      for (int j = restart_end - 1; j >= 0; --j) {
+        const double d = t[static_cast<std::size_t>(i)] - t[static_cast<std::size_t>(j)];
+        if (d > (kTrackMaxSkip + 0.5) * tb) break;
+        const double k = std::max(1.0, std::round(d / tb));
+        const double deviation = std::log(d / (k * tb));
+        const double cost = std::min(kTrackTightness * deviation * deviation + kTrackSkipCost * (k - 1.0), kTrackRestartCost);
+        const double s = score[static_cast<std::size_t>(j)] + 1.0 - cost;
+        if (s > best) best = s, arg = j;
+      }
+    }
+    score[static_cast<std::size_t>(i)] = best;
+    from[static_cast<std::size_t>(i)] = arg;
+    const int prev = i > 0 ? best_before[static_cast<std::size_t>(i - 1)] : -1;
+    best_before[static_cast<std::size_t>(i)] = prev >= 0 && score[static_cast<std::size_t>(prev)] >= best ? prev : i;
+  }
+  std::vector<int> chain;
+  if (n == 0) return chain;
+  for (int i = best_before[static_cast<std::size_t>(n - 1)]; i >= 0; i = from[static_cast<std::size_t>(i)]) chain.push_back(i);
+  std::reverse(chain.begin(), chain.end());
+  return chain;
 }
 
 BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double min_tempo_bpm,
@@ -569,8 +736,8 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
     const double scale = std::sqrt((points.rowwise() - mean).squaredNorm() / n) + std::sqrt(mean.squaredNorm());
 
     if (o.method == BeatMethod::velocity) {
-      chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS, o,
-                             scale, /*minima_only=*/true);
+      chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS,
+                             kDetrendWindows * kStillWindowS, o, scale, /*minima_only=*/true);
     } else {
       // Reduced basis: the clip's principal directions holding kKeptVariance of its variance. The
       // D x D covariance, its eigen-decomposition and the projection run in single precision (the
@@ -589,19 +756,40 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
       Eigen::MatrixXf basis(dims, r);
       for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
       const Eigen::MatrixXf z = centred_f * basis;  // frames x r
+      // The window: fixed, or one mean period of the motion, T = 2 pi sigma_x / sigma_v (Rice: the
+      // mean period of a stationary signal; sigma over all points, x mean-removed). T scales with the
+      // motion's speed, and so do the smoothing and the detrending (fractions of the window), so the
+      // automatic detector is speed-equivariant by construction.
+      // The window: fixed (window_s), or per frame the local mean period (automatic_half_widths);
+      // its median sets the smoothing and the detrending and is reported.
+      std::vector<double> halves;
+      double window_s = o.window_s;
+      if (window_s > 0.0) {
+        halves.assign(static_cast<std::size_t>(n),
+                      std::clamp(seconds_to_frames(window_s / 2.0, frame_time_s), 1.0, static_cast<double>(n)));
+      } else {
+        halves = automatic_half_widths(z, frame_time_s, o);
+        std::vector<double> sorted = halves;
+        std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+        window_s = 2.0 * frames_to_seconds(sorted[static_cast<std::size_t>(n / 2)], frame_time_s);
+      }
       MatrixXd curves;
       if (o.method == BeatMethod::global_pca) {
         curves = z.leftCols(k).cast<double>();
       } else {
-        const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(o.window_s / 2.0, frame_time_s))));
+        beats.window_s = window_s;
+        beats.frame_windows_s.resize(n);
+        for (int t = 0; t < n; ++t)
+          beats.frame_windows_s[t] = 2.0 * frames_to_seconds(halves[static_cast<std::size_t>(t)], frame_time_s);
         MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
         zt.topRows(r) = z.transpose().cast<double>();
-        curves = stpca_curves(zt, r, k, half);
+        curves = stpca_curves(zt, r, k, halves);
       }
       const int first = o.component > 0 ? std::min(o.component, k) - 1 : 0;
       const int last = o.component > 0 ? first : k - 1;
       for (int j = first; j <= last; ++j) {
-        ComponentResult candidate = analyse_curve(curves.col(j), frame_time_s, o.smoothing_s, o, scale, false);
+        ComponentResult candidate = analyse_curve(curves.col(j), frame_time_s, o.smoothing * window_s,
+                                                  kDetrendWindows * window_s, o, scale, false);
         if (j == first || candidate.grid.confidence > chosen.grid.confidence + o.component_margin) {
           chosen = std::move(candidate);
           beats.component = j + 1;
@@ -620,7 +808,8 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
   // Sections of about section_s seconds, each regularized on its own.
   const int section_count = std::max(1, static_cast<int>(std::lround(duration_s / o.section_s)));
   const double section_length_s = duration_s / section_count;
-  std::vector<int> accepted;  // indices into chosen.extrema
+  std::vector<double> extremum_times, period_at(chosen.extrema.size(), beats.beat_period_s);
+  for (const Extremum& e : chosen.extrema) extremum_times.push_back(e.time_s);
   for (int s = 0; s < section_count; ++s) {
     TempoSection section;
     section.start_s = s * section_length_s;
@@ -628,7 +817,6 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
     if (section_count == 1) {
       section.tempo_bpm = beats.tempo_bpm;
       section.confidence = beats.confidence;
-      accepted = chosen.grid.inliers;
     } else {
       std::vector<double> times;
       std::vector<int> index;
@@ -644,12 +832,13 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
       if (grid.period_s > 0.0) {
         section.tempo_bpm = period_s_to_bpm(grid.period_s);
         section.confidence = grid.confidence;
+        for (int i : index) period_at[static_cast<std::size_t>(i)] = grid.period_s;
       }
-      for (int i : grid.inliers) accepted.push_back(index[i]);
     }
     beats.sections.push_back(section);
   }
-  std::sort(accepted.begin(), accepted.end());
+  const std::vector<int> accepted =
+      beats.beat_period_s > 0.0 ? track_beats(extremum_times, period_at) : std::vector<int>{};
   for (int i : accepted) {
     beats.beat_frames.push_back(chosen.extrema[i].frame);
     beats.beat_times_s.push_back(chosen.extrema[i].time_s);

@@ -12,12 +12,21 @@
 //     detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
 //  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
 //     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
-//     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, `window_s` seconds long
-//     (in seconds, so 30, 60 and 120 fps clips get the same window). Departure: 0.75 s by default, not
-//     0.5 s. A window shorter than about one beat of the motion sees a piece of a limb's loop, not a
-//     back-and-forth, so its PC1 turns with the path and the connected curve loses the extrema: a walk
-//     slowed to 0.8x (beats ~0.7 s) lost every beat at 0.5 s. 0.75 s covers a beat down to ~80 BPM
-//     (measured: docs/motion-beats.md, windows 0.25 / 0.5 / 0.75 / 1 s). The connected curve is the
+//     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, in seconds (so 30, 60 and
+//     120 fps clips get the same window), of fractional length (the edge frames weighted by the
+//     fraction). Departure: by default (`window_s` = 0) its length is not a constant but, at each frame,
+//     one local mean period of the motion, T = 2 pi sigma_x / sigma_v (Rice's formula: one cycle of a
+//     sinusoid), over the frames within one T either side (two passes from the clip's T),
+//     clamped to 0.4-4 s; its median is reported as `window_s` and sets the smoothing and detrending
+//     below. Why: every fixed window is wrong for some speed. A window shorter than about one beat sees
+//     a piece of a limb's loop, not a back-and-forth, so its PC1 turns with the path and the curve loses
+//     the extrema (a walk slowed to 0.8x lost every beat at 0.5 s), and on dances the coarse beats, and
+//     so the tempo, move with the window (0.5 / 0.75 / 1 s: octave jumps). A window in the motion's own
+//     time unit makes the detector speed-equivariant by construction (a clip played at 0.8x gets a
+//     window 1.25x longer; dances within 5 % at 0.8x and 1.25x: 7 of 9, was 2 of 9 at a fixed 0.75 s),
+//     and local, so a dance synthesized from pieces of a long take gets the windows of those pieces (a
+//     whole-take T is set by its slowest changes: 2.2 s on a 37 s salsa whose 5 s pieces have 1.3-1.8 s).
+//     `window_s` > 0 fixes the window (the paper: 0.5 s). The connected curve is the
 //     limit of the paper's reverse-and-shift joining for a window that advances one frame: its
 //     increment between frames t-1 and t is the displacement of the points projected on the local PC,
 //     y(t) = y(t-1) + (x(t) - x(t-1)) . (v(t-1) + v(t)) / 2, with v(t) reversed when v(t) . v(t-1) < 0.
@@ -29,17 +38,23 @@
 //     that remainder; 10-28 dimensions instead of 66-159 on the shared clips). That basis (covariance,
 //     eigen-decomposition, projection) is computed in single precision after removing the clip's mean;
 //     the tracking runs in double.
-//  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed, `smoothing_s`),
-//     kept when the curve swings back by at least `hysteresis` times its detrended standard deviation
-//     (so sensor noise does not create beats; the curve std after removing a 2 s moving average, so a
-//     slow drift does not raise the bar); sub-frame times by parabolic interpolation.
+//  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed: a Gaussian of
+//     `smoothing` windows), kept when the curve swings back by at least `hysteresis` times its detrended
+//     standard deviation (so sensor noise does not create beats; the curve std after removing a moving
+//     average of 8/3 windows, 2 s at 0.75 s, so a slow drift does not raise the bar); sub-frame times by
+//     parabolic interpolation.
 //  4. Regularization (Kim et al. 2003): a histogram of the beat intervals (Gaussian kernel, 5 % wide, on
 //     log interval) gives the dominant interval TB; a regular grid t = phase + k * TB is then fitted to
 //     the coarse beats by least squares (beats within TB / 4 of the grid are inliers), tempo = 60 / TB.
 //     Departure: the intervals are taken between every other extremum and halved (peak to peak and
 //     nadir to nadir), which is robust to an asymmetric swing (peak->nadir != nadir->peak).
-//     `beat_frames` are the coarse beats that agree with the grid (the motion's real accents), not the
-//     idealized grid points, so a synthesizer that warps them onto music beats moves real accents.
+//     Departure: `beat_frames` are the coarse beats that follow the tempo (the motion's real accents, not
+//     idealized grid points, so a synthesizer that warps them onto music beats moves real accents),
+//     chosen by beat tracking (track_beats: the chain of coarse beats whose intervals stay closest to
+//     multiples of TB, restarting after gaps) rather than as the inliers of one rigid grid: a dance's
+//     phase drifts against a grid over a 15 s section, and the inliers of the grid changed with any
+//     small change of TB (beats re-found after retiming onto a grid: 0.85 tracked, 0.70 grid inliers,
+//     same windows).
 //
 // Beyond the paper:
 //  - Component choice: the paper's Charleston failure (body rotation in PC1, the beat in PC2). PC1..PC3
@@ -53,7 +68,7 @@
 //    1 - mean |residual| / (TB / 4).
 //  - Section tempi: the clip is cut into equal sections of about `section_s` seconds (10-20 s) and each
 //    is regularized on its own (dances change tempo; the paper assumes one tempo per < 30 s). In a clip
-//    with several sections, `beat_frames` are the beats that agree with their own section's grid.
+//    with several sections, each beat is tracked with its own section's TB.
 //  - What a beat is: both peaks and nadirs of the curve are beats, as in the paper. For walking, PC1 is
 //    the legs' fore-aft swing, whose extremes are the left and the right foot strikes: one beat per step.
 //  - Baselines: `global_pca` (the paper's Fig. 3 contrast: one PCA over the whole clip, same beat
@@ -79,11 +94,12 @@ bool parse_beat_method(const std::string& name, BeatMethod& out_method);
 
 struct MotionBeatOptions {
   BeatMethod method = BeatMethod::stpca;
-  double window_s = 0.75;         // ST-PCA window centred on each frame, seconds, > 0 (paper: 0.5 s)
+  double window_s = 0.0;          // ST-PCA window centred on each frame, seconds (paper: 0.5 s); 0: automatic,
+                                  // one mean period of the motion (see the header comment)
   int component = 0;              // 0: choose among PC1..max_component; k >= 1: force PC k
   int max_component = 3;          // PCs scored by the automatic choice, 1..6
   double component_margin = 0.2;  // confidence a higher PC must gain over a lower one to replace it
-  double smoothing_s = 0.04;      // Gaussian sigma applied to the curve before peak picking, s, >= 0
+  double smoothing = 1.0 / 18.0;  // Gaussian sigma applied to the curve before peak picking, in windows, >= 0
   double hysteresis = 0.3;        // swing needed to confirm an extremum, in detrended curve std, > 0
   double min_tempo_bpm = 30.0;    // range of the dominant interval TB, 0 < min < max
   double max_tempo_bpm = 300.0;
@@ -111,7 +127,10 @@ struct MotionBeats {
   double beat_period_s = 0.0;            // TB in seconds
   double confidence = 0.0;               // [0, 1]
   int component = 0;                     // PC used, 1-based (0 for the velocity method)
-  std::vector<int> beat_frames;          // coarse beats that agree with the grid, increasing frames
+  double window_s = 0.0;                 // the ST-PCA window used, seconds (0 for the baselines); automatic:
+                                         // the median of frame_windows_s
+  Eigen::VectorXd frame_windows_s;       // stpca: the window centred on each frame, seconds (empty otherwise)
+  std::vector<int> beat_frames;          // coarse beats that follow the tempo (track_beats), increasing frames
   std::vector<double> beat_times_s;      // their times, sub-frame refined, seconds from frame 0
   std::vector<int> coarse_beat_frames;   // all peaks and nadirs (minima for `velocity`)
   std::vector<TempoSection> sections;    // in time order, covering the clip
@@ -139,6 +158,14 @@ MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& o
 // a non-positive frame time or non-finite points. Clips with fewer than 3 frames give no beats.
 MotionBeats detect_motion_beats_from_points(const PointMatrix& relative_points, double frame_time_s,
                                             const MotionBeatOptions& options = {});
+
+// The beats of a coarse-beat sequence that follow the tempo: the chain of beats (increasing times t,
+// seconds) that maximizes one point per beat minus the cost of each interval's deviation from k * TB
+// (k = 1..3 grid points, 30 * log(interval / (k TB))^2 + 0.5 (k - 1), at most 1.5), where a chain may
+// restart after a gap at cost 1.5 and beats closer than 0.6 TB are never both kept. period_s[i] is TB
+// at beat i (> 0; the section's). Returns indices into t, increasing. Throws ParameterError when the
+// sizes differ.
+std::vector<int> track_beats(const std::vector<double>& t, const std::vector<double>& period_s);
 
 // Kim et al. regularization on beat times (seconds, increasing). `alternating`: the beats alternate
 // peak/nadir, so intervals are taken between every other beat and halved. Fewer than 2 beats, or no

@@ -20,7 +20,8 @@ void setup_annotate(CLI::App& sub, AnnotateCliOptions& options) {
   sub.add_option("dir", options.directory, "directory searched recursively for *.bvh")->required();
   sub.add_option("-o,--output", options.output, "index file (default DIR/index.json); re-used if present");
   sub.add_option("--jobs", options.jobs, "worker threads, 0 = all cores")->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub.add_option("--window-s", options.window_s, "Short-Term PCA window, seconds")->capture_default_str();
+  sub.add_option("--window-s", options.window_s, "Short-Term PCA window, seconds; 0: automatic (local mean period)")
+      ->capture_default_str();
   sub.add_option("--method", options.method, "stpca, global-pca or velocity")->capture_default_str();
 }
 

@@ -32,7 +32,8 @@ void setup_beats(CLI::App& sub, BeatsOptions& options) {
   sub.add_option("file", options.file, "BVH clip")->required();
   sub.add_option("--json", options.json_path, "write the beats as JSON (index keys) to this file, - for stdout");
   sub.add_option("--curve", options.curve_path, "write the connected PC curve and the beats as CSV");
-  sub.add_option("--window-s", options.window_s, "Short-Term PCA window, seconds, centred on each frame")
+  sub.add_option("--window-s", options.window_s,
+                 "Short-Term PCA window, seconds, centred on each frame; 0: automatic, the motion's local mean period")
       ->capture_default_str();
   sub.add_option("--method", options.method, "stpca, global-pca (baseline) or velocity (AIST++ baseline)")
       ->capture_default_str();
@@ -68,10 +69,11 @@ int run_beats(const BeatsOptions& options) {
     for (int f : beats.beat_frames) is_beat[static_cast<std::size_t>(f)] = 1;
     for (int f : beats.coarse_beat_frames) is_coarse[static_cast<std::size_t>(f)] = 1;
     write_file_atomically(options.curve_path, [&](std::ostream& out) {
-      out << "frame,time_s,curve,beat,coarse_beat\n" << std::setprecision(9);
+      out << "frame,time_s,curve,beat,coarse_beat,window_s\n" << std::setprecision(9);
       for (int f = 0; f < m.frame_count(); ++f)
         out << f << "," << frames_to_seconds(f, m.frame_time_s) << "," << beats.curve[f] << ","
-            << int(is_beat[static_cast<std::size_t>(f)]) << "," << int(is_coarse[static_cast<std::size_t>(f)]) << "\n";
+            << int(is_beat[static_cast<std::size_t>(f)]) << "," << int(is_coarse[static_cast<std::size_t>(f)]) << ","
+            << (beats.frame_windows_s.size() == m.frame_count() ? beats.frame_windows_s[f] : 0.0) << "\n";
     });
   }
   if (options.json_path != "-") {
@@ -80,10 +82,12 @@ int run_beats(const BeatsOptions& options) {
     s << options.file << ": " << m.frame_count() << " frames, " << m.duration_s() << " s\n";
     s << "method:     " << motion::beat_method_name(beats.method);
     if (beats.component > 0) s << " (PC" << beats.component << ")";
-    s << ", window " << o.window_s << " s\n";
+    if (beats.window_s > 0.0)
+      s << ", window " << beats.window_s << " s" << (o.window_s > 0.0 ? "" : " (automatic, median over frames)");
+    s << "\n";
     s << "tempo:      " << beats.tempo_bpm << " BPM, confidence " << beats.confidence << "\n";
     s << "beats:      " << beats.beat_frames.size() << " of " << beats.coarse_beat_frames.size()
-      << " coarse beats agree with the grid\n";
+      << " coarse beats follow the tempo\n";
     for (const motion::TempoSection& sec : beats.sections)
       s << "section:    " << sec.start_s << "-" << sec.end_s << " s  " << sec.tempo_bpm << " BPM  confidence "
         << sec.confidence << "\n";

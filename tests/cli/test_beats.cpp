@@ -6,6 +6,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -84,13 +85,21 @@ TEST_CASE("beats writes JSON with the index keys and a curve CSV", "[cli][beats]
   int lines = 0, beats = 0;
   while (std::getline(csv, line)) {
     if (lines++ == 0) {
-      CHECK(line == "frame,time_s,curve,beat,coarse_beat");
+      CHECK(line == "frame,time_s,curve,beat,coarse_beat,window_s");
       continue;
     }
-    beats += line.find(",1,") != std::string::npos;
+    std::vector<std::string> fields;
+    std::istringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+    REQUIRE(fields.size() == 6);
+    beats += fields[3] == "1";
+    // The automatic window at this frame: about one mean period of a walk (a stride, ~1 s).
+    CHECK(std::stod(fields[5]) > 0.4);
+    CHECK(std::stod(fields[5]) < 4.0);
   }
   CHECK(lines == 344);
   CHECK(beats == static_cast<int>(j["beat_frames"].size()));
+  CHECK(j["window_s"].get<double>() > 0.4);
 }
 
 TEST_CASE("beats never writes over its input", "[cli][beats]") {

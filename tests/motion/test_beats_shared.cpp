@@ -189,7 +189,9 @@ TEST_CASE("speed equivariance: 0.8x and 1.25x scale the tempo alike", "[motion][
   }
   WARN("speed equivariance (tempo ratio / speed factor):" << table.str() << "\n  dance clips within 5 %: "
                                                          << dances_within << " of " << kDances.size());
-  CHECK(dances_within >= 1);
+  // Target: all of them. With the automatic window (the motion's local mean period) all 9; the fixed
+  // 0.75 s window of session 2 gave 2 of 9 (octave jumps between accent levels).
+  CHECK(dances_within == static_cast<int>(kDances.size()));
 }
 
 TEST_CASE("no window artifacts: beats are not drawn to window boundaries, tempo not to 60 / window",
@@ -197,15 +199,19 @@ TEST_CASE("no window artifacts: beats are not drawn to window boundaries, tempo 
   CADENCE_REQUIRE_SHARED(shared);
   // A literal non-overlapping implementation put 81 % of a salsa clip's beats within 10 % of a window
   // boundary (chance 20 %) and many dances near 60 / window BPM. The centred window has no boundaries;
-  // measure against the grid of the window length anyway.
+  // measure against the grid of the window length anyway: the paper's fixed 0.5 s, and the automatic
+  // window (0: each clip's own median window, as reported in MotionBeats::window_s).
   std::ostringstream table;
-  for (double window : {0.5, MotionBeatOptions{}.window_s}) {
+  for (double fixed : {0.5, 0.0}) {
     int near = 0, total = 0, at_window_tempo = 0;
     for (const std::string& name : kDances) {
       const Clip c = load(shared, name);
       MotionBeatOptions o;
-      o.window_s = window;
+      o.window_s = fixed;
       const MotionBeats b = detect_motion_beats_from_points(c.points, c.motion.frame_time_s, o);
+      const double window = b.window_s;
+      REQUIRE(window > 0.0);
+      if (fixed > 0.0) CHECK(window == fixed);
       for (double t : b.beat_times_s) {
         const double phase = std::fmod(t, window) / window;
         near += phase < 0.1 || phase > 0.9;
@@ -215,9 +221,9 @@ TEST_CASE("no window artifacts: beats are not drawn to window boundaries, tempo 
     }
     REQUIRE(total > 50);
     const double share = static_cast<double>(near) / total;
-    table << "\n  window " << window << " s: " << 100 * share << " % of " << total
-          << " beats within 10 % of a boundary (chance 20 %), " << at_window_tempo << " of " << kDances.size()
-          << " dances within 3 % of " << 60.0 / window << " BPM";
+    table << "\n  window " << (fixed > 0.0 ? std::to_string(fixed).substr(0, 4) + " s" : std::string("automatic")) << ": "
+          << 100 * share << " % of " << total << " beats within 10 % of a boundary (chance 20 %), " << at_window_tempo
+          << " of " << kDances.size() << " dances within 3 % of 60 / window BPM";
     CHECK(share <= 0.3);
     CHECK(at_window_tempo <= 2);
   }
@@ -279,7 +285,7 @@ TEST_CASE("beats are stable under retiming onto a regular grid", "[motion][beats
   CHECK(pooled >= 0.75);
 }
 
-TEST_CASE("window length 0.25 / 0.5 / 0.75 / 1 s: tempo and beats", "[motion][beats][shared]") {
+TEST_CASE("window length 0.25 / 0.5 / 0.75 / 1 s against the automatic window: tempo and beats", "[motion][beats][shared]") {
   CADENCE_REQUIRE_SHARED(shared);
   std::ostringstream table;
   const double reference_window = MotionBeatOptions{}.window_s;
@@ -289,7 +295,7 @@ TEST_CASE("window length 0.25 / 0.5 / 0.75 / 1 s: tempo and beats", "[motion][be
       MotionBeatOptions ref;
       ref.window_s = reference_window;
       const MotionBeats base = detect_motion_beats_from_points(c.points, c.motion.frame_time_s, ref);
-      table << "\n  " << name << ":";
+      table << "\n  " << name << ": automatic " << base.window_s << " s " << std::lround(base.tempo_bpm) << " BPM;";
       for (double window : {0.25, 0.5, 0.75, 1.0}) {
         MotionBeatOptions o;
         o.window_s = window;
@@ -304,5 +310,5 @@ TEST_CASE("window length 0.25 / 0.5 / 0.75 / 1 s: tempo and beats", "[motion][be
       }
     }
   }
-  WARN("window stability (tempo, share of the default window's beats within 70 ms):" << table.str());
+  WARN("window stability (tempo, share of the automatic window's beats within 70 ms):" << table.str());
 }

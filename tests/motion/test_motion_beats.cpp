@@ -76,7 +76,7 @@ TEST_CASE("beat method names round trip", "[motion][beats]") {
 TEST_CASE("motion beat options are validated with the field named", "[motion][beats]") {
   const PointMatrix p = swing_points({});
   MotionBeatOptions o;
-  o.window_s = 0.0;
+  o.window_s = -0.5;  // 0 is the automatic window
   REQUIRE_THROWS_AS(detect_motion_beats_from_points(p, 1.0 / 120, o), ParameterError);
   REQUIRE_THROWS_WITH(detect_motion_beats_from_points(p, 1.0 / 120, o), Catch::Contains("window_s"));
   o = {};
@@ -143,6 +143,41 @@ TEST_CASE("regularization recovers a grid from jittered, gappy beats", "[motion]
   std::sort(noise.begin(), noise.end());
   CHECK(regularize_beats(noise, false, 30, 300).confidence < 0.6);
   CHECK(regularize_beats({1.0}, false, 30, 300).period_s == 0.0);
+}
+
+TEST_CASE("beat tracking keeps the beats that follow the tempo and drops extra extrema", "[motion][beats]") {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> jitter(0.0, 0.015);
+  // 40 beats whose tempo drifts by 10 % over the clip (a rigid grid loses the phase), one missed beat,
+  // two extra extrema 0.25 TB after a beat, and a pause of 5 TB after beat 25.
+  std::vector<double> times, on_tempo;
+  std::vector<bool> extra;
+  double t = 0.5;
+  for (int k = 0; k < 40; ++k) {
+    const double tb = 0.5 * (1.0 + 0.1 * k / 39.0);
+    if (k != 9) {
+      on_tempo.push_back(t + jitter(rng));
+      times.push_back(on_tempo.back());
+      extra.push_back(false);
+    }
+    if (k == 14 || k == 30) {
+      times.push_back(t + 0.25 * tb);
+      extra.push_back(true);
+    }
+    t += k == 25 ? 5.0 * tb : tb;
+  }
+  const std::vector<double> periods(times.size(), 0.525);  // the mean TB, as the histogram would give
+  const std::vector<int> kept = track_beats(times, periods);
+  int kept_on = 0, kept_extra = 0;
+  for (int i : kept) (extra[static_cast<std::size_t>(i)] ? kept_extra : kept_on) += 1;
+  CHECK(kept_on == static_cast<int>(on_tempo.size()));  // all 39, across the missed beat and the pause
+  CHECK(kept_extra == 0);
+  CHECK(std::is_sorted(kept.begin(), kept.end()));
+  // A rigid grid at the same period keeps fewer of them: the drift moves the phase by 0.5 TB.
+  const BeatGrid grid = regularize_beats(on_tempo, false, 30, 300);
+  CHECK(static_cast<int>(grid.inliers.size()) < kept_on);
+  CHECK(track_beats({}, {}).empty());
+  CHECK_THROWS_AS(track_beats({1.0, 2.0}, {0.5}), ParameterError);
 }
 
 TEST_CASE("swinging limbs: tempo within 2 % at several fps, with noise and a turning root", "[motion][beats]") {
@@ -260,12 +295,52 @@ TEST_CASE("speed equivariance: a clip played 0.8x / 1.25x has its tempo scaled a
   SwingClip c;
   c.noise = 0.003;
   const PointMatrix p = swing_points(c);
-  const double base = detect_motion_beats_from_points(p, 1.0 / c.fps).tempo_bpm;
+  const MotionBeats original = detect_motion_beats_from_points(p, 1.0 / c.fps);
+  const double base = original.tempo_bpm;
   REQUIRE(base == Approx(expected_bpm(c)).epsilon(0.02));
   for (double factor : {0.8, 1.25}) {
     const MotionBeats b = detect_motion_beats_from_points(test::resample_speed(p, factor), 1.0 / c.fps);
     CHECK(b.tempo_bpm == Approx(base * factor).epsilon(0.02));
   }
+  // The automatic window is about one stride (the swing's period; 1.1 s here) and follows the speed:
+  // the detector works in the motion's own time unit. (Without noise: the resampling's interpolation
+  // averages noise away, which lengthens the window of a noisy clip by ~3 % at 1.25x.)
+  SwingClip clean;
+  const PointMatrix q = swing_points(clean);
+  const double window = detect_motion_beats_from_points(q, 1.0 / clean.fps).window_s;
+  CHECK(window == Approx(clean.stride_s).epsilon(0.15));
+  for (double factor : {0.8, 1.25})
+    CHECK(detect_motion_beats_from_points(test::resample_speed(q, factor), 1.0 / clean.fps).window_s ==
+          Approx(window / factor).epsilon(0.01));
+  MotionBeatOptions fixed;
+  fixed.window_s = 0.5;
+  CHECK(detect_motion_beats_from_points(p, 1.0 / c.fps, fixed).window_s == 0.5);
+}
+
+TEST_CASE("the automatic window is local: each part of a clip gets its own mean period", "[motion][beats]") {
+  // 12 s at a 1.5 s stride, then 12 s at 0.75 s: the window halves with the stride, and the second
+  // part's window does not depend on the first part being there.
+  SwingClip slow, fast;
+  slow.duration_s = fast.duration_s = 12.0;
+  slow.stride_s = 1.5;
+  fast.stride_s = 0.75;
+  const PointMatrix a = swing_points(slow), b = swing_points(fast);
+  PointMatrix both(a.rows() + b.rows(), a.cols());
+  both << a, b.rowwise() + (a.row(a.rows() - 1) - b.row(0));
+  const double w_slow = detect_motion_beats_from_points(a, 1.0 / slow.fps).window_s;
+  const double w_fast = detect_motion_beats_from_points(b, 1.0 / fast.fps).window_s;
+  CHECK(w_slow == Approx(2.0 * w_fast).epsilon(0.05));
+  // In the joined clip, each part away from the junction has its own window (a whole-clip mean period
+  // would give both parts one window between the two).
+  const MotionBeats joined = detect_motion_beats_from_points(both, 1.0 / slow.fps);
+  REQUIRE(joined.frame_windows_s.size() == both.rows());
+  const Eigen::Index n = a.rows();
+  CHECK(joined.frame_windows_s.segment(n / 4, n / 2).mean() == Approx(w_slow).epsilon(0.05));
+  CHECK(joined.frame_windows_s.segment(n + n / 4, n / 2).mean() == Approx(w_fast).epsilon(0.05));
+  CHECK(joined.window_s == Approx(joined.frame_windows_s.mean()).epsilon(0.3));
+  // Consecutive windows differ by at most two frames (the sliding window's ends never move back).
+  CHECK((joined.frame_windows_s.tail(both.rows() - 1) - joined.frame_windows_s.head(both.rows() - 1)).cwiseAbs().maxCoeff() <=
+        2.0 / slow.fps + 1e-12);
 }
 
 TEST_CASE("section tempi follow a tempo change", "[motion][beats]") {
