@@ -256,21 +256,26 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   if (blend_windows_s.size() + 1 != std::max<std::size_t>(count, 1))
     throw ParameterError("dance: " + std::to_string(blend_windows_s.size()) + " blend windows for " +
                          std::to_string(count) + " segments");
-  // Half window of the junction at the start of segment i (0 for the first segment and past the last).
-  std::vector<double> half(count + 1, 0.0);
-  for (std::size_t k = 1; k < count; ++k) half[k] = 0.5 * blend_windows_s[k - 1];
+  // Blend window of the junction at the start of segment i (0 for the first segment and past the last).
+  // The blend begins at the junction beat and runs over the window after it: the beat itself, and the
+  // approach to it, are the outgoing segment's own, so its accent is kept (a window centred on the beat
+  // mixed two movements there, and the beat at a junction was the one a re-detection missed: 0 of 18
+  // on the bundled demo).
+  std::vector<double> window(count + 1, 0.0);
+  for (std::size_t k = 1; k < count; ++k) window[k] = blend_windows_s[k - 1];
 
-  // Each segment sampled over its span plus half a window on both sides, then aligned on the ground.
+  // Each segment sampled over its span, the outgoing one on through the next junction's window, then
+  // aligned on the ground.
   std::vector<PoseTrack> tracks(count);
   std::vector<int> first_frame(count);
   std::vector<GroundTransform> transforms(count);
   for (std::size_t i = 0; i < count; ++i) {
     const RenderedSegment& seg = segments[i];
     const motion::Motion& clip = database.clips[static_cast<std::size_t>(plan.segments[i].clip)].motion;
-    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s - half[i], dt) - 1e-9)), 0, frames - 1);
+    const int fa = std::clamp(static_cast<int>(std::ceil(seconds_to_frames(seg.start_s, dt) - 1e-9)), 0, frames - 1);
     // The last segment runs to the last frame, which may lie up to a frame past the music's end.
     const int fb = i + 1 == count ? frames - 1
-                                  : std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + half[i + 1], dt) + 1e-9)),
+                                  : std::clamp(static_cast<int>(std::floor(seconds_to_frames(seg.end_s + window[i + 1], dt) + 1e-9)),
                                                fa, frames - 1);
     std::vector<double> times;
     for (int f = fa; f <= fb; ++f) times.push_back(map_time(seg.map, frames_to_seconds(f, dt)));
@@ -297,15 +302,12 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   for (int f = 0; f < frames; ++f) {
     const double t = frames_to_seconds(f, dt);
     while (i + 1 < count && t >= segments[i].end_s) ++i;
-    // Blend partner: the previous segment just after a junction, the next one just before.
+    // Blend partner: the previous segment, during the window after the junction.
     std::size_t a = i, b = i;
     double w = 0.0;
-    if (i > 0 && t < segments[i].start_s + half[i]) {
+    if (i > 0 && t < segments[i].start_s + window[i]) {
       a = i - 1;
-      w = blend_weight((t - (segments[i].start_s - half[i])) / (2.0 * half[i]));
-    } else if (i + 1 < count && t >= segments[i].end_s - half[i + 1]) {
-      b = i + 1;
-      w = blend_weight((t - (segments[i].end_s - half[i + 1])) / (2.0 * half[i + 1]));
+      w = blend_weight((t - segments[i].start_s) / window[i]);
     }
     const int fa = f - first_frame[a], fb = f - first_frame[b];
     if (a == b || w <= 0.0 || w >= 1.0) {
@@ -349,8 +351,8 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
     };
     for (std::size_t k = 1; k < count; ++k) {
       const double junction = segments[k].start_s;
-      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction - half[k], dt))));
-      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + half[k], dt))));
+      const int fa = std::max(0, static_cast<int>(std::ceil(seconds_to_frames(junction, dt))));
+      const int fb = std::min(frames - 1, static_cast<int>(std::floor(seconds_to_frames(junction + window[k], dt))));
       if (fb < fa) continue;
       const int clip_a = plan.segments[k - 1].clip, clip_b = plan.segments[k].clip;
       const auto& ca = contacts_of(clip_a);
@@ -421,7 +423,8 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
     result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
     result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
     for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
-    for (std::size_t i = 1; i < result.segments.size(); ++i) result.junction_times_s.push_back(result.segments[i].start_s);
+    for (std::size_t i = 1; i < result.segments.size(); ++i)
+      result.junction_times_s.push_back(result.segments[i].start_s + 0.5 * result.blend_windows_s[i - 1]);
     result.motion = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
     result.replans = attempt;
 

@@ -132,12 +132,10 @@ TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sy
   CADENCE_REQUIRE_SHARED(shared);
   test::TempDir dir;
   const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
-  // The songs where the targets are met (docs/dance-synthesis.md, "Measured"). Not among them: reggae
-  // 80 -> 104 (0.53: its 80 BPM part only fits the salsa clip 60_01, whose sparse, irregular beats are
-  // not re-detected after warping; it passed at 0.61 only while segments were turned about the rest
-  // pose's up axis instead of the animation's).
-  for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_piano_76_soft", "dev_waltz_140",
-                           "dev_rock_150", "dev_latin_170"}) {
+  // All eight songs (docs/dance-synthesis.md, "Measured"). Reggae 80 -> 104 joined them in session 3
+  // (0.53 -> 0.82) when junction blends began at the beat instead of being centred on it.
+  for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_piano_76_soft",
+                           "dev_reggae_80_change_sil", "dev_waltz_140", "dev_rock_150", "dev_latin_170"}) {
     INFO(song);
     const Outcome o = dance(db, shared / "data" / "audio" / (std::string(song) + ".wav"), dir);
     WARN(song << ": " << alignment_summary(o.check));
