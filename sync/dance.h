@@ -5,11 +5,14 @@
 // motion beat time), clamped to the clip (a clip that runs out holds its pose; the planner charges for
 // that); the first segment is played from the music start, the last to the music end, by linear
 // extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
-// and mixed with it over a window centred on the junction (junction_blend_windows_s); planted feet are
-// pinned during the mix (blend.h). The output frame rate is the first usable clip's, or `frame_time_s`.
+// and mixed with it over a window that begins at the junction beat (junction_blend_windows_s): the beat
+// and the approach to it are segment i - 1's own, so its accent survives (a window centred on the beat
+// mixed two movements there: on the bundled demo 0 of 18 junction beats were re-detected, against 20 of
+// 22 others). Planted feet are pinned during the mix (blend.h). The output frame rate is the first
+// usable clip's, or `frame_time_s`.
 //
 // Junction bound: after rendering, each junction's peak joint acceleration (max over points within
-// half the widest blend window, as the alignment check measures it) is compared with the 99th
+// half the widest blend window of the blend's middle, as the alignment check measures it) is compared with the 99th
 // percentile of the used source clips' joint accelerations; the jumps of junctions above
 // max_junction_acceleration_ratio times that are removed from the beat graph and the dance is planned
 // again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
@@ -96,7 +99,7 @@ struct DanceResult {
   BeatGraph graph;
   DancePlan plan;
   std::vector<RenderedSegment> segments;
-  std::vector<double> junction_times_s;  // one per transition
+  std::vector<double> junction_times_s;  // one per transition: the middle of its blend (junction beat + window / 2)
   std::vector<double> blend_windows_s;   // one per transition, as used
   double blend_window_s = 0.0;           // the widest of them (without transitions: blend_window_s)
   std::vector<double> junction_acceleration_ratio;  // per transition: peak / source p99 (see above)
@@ -118,9 +121,9 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
 // the mean over the last step of the segment before and the first step of the one after; a 1:2 step's
 // period is two music beats, a 2:1 step's half of one), but at most 0.9 of the shorter of the two
 // segments' spans, so neighbouring windows never overlap. A window short against the motion's beat
-// period bends the pose difference of the junction into the beat itself (the mix adds the pose
-// difference times the weight's slope, largest at the junction beat), which moves or erases the accent
-// there; scaling it with the period keeps that bend as gentle, relative to the beat, at every tempo.
+// period bends the pose difference of the junction into the interval after the junction beat (the mix
+// adds the pose difference times the weight's slope), which moves or erases the next accent; scaling it
+// with the period keeps that bend as gentle, relative to the beat, at every tempo.
 // Throws ParameterError for bad options.
 std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
                                              const MusicBeats& music, const DanceOptions& options);
