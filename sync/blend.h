@@ -4,8 +4,9 @@
 // translated along the ground so that, at its junction beat, its root stands where and faces how the
 // previous segment's root does (Kim, Park & Shin 2003, section 5: "the next motion is translated and
 // rotated to be aligned with the previous one"; heights are not touched, so the root height stays
-// continuous once the blend is applied). Across a window centred on the junction the two segments are
-// mixed with a C1 smoothstep weight: root positions interpolated linearly, joint rotations slerped.
+// continuous once the blend is applied). Across a window that begins at the junction beat (dance.h) the
+// two segments are mixed with a C1 smoothstep weight: root positions interpolated linearly, joint
+// rotations slerped.
 // While a foot is planted in both segments during the window, the root is shifted along the ground so
 // that the planted foot ends the window where it started it (the slide the blend would cause is
 // cancelled along the blend's own profile); the shift is kept for the rest of the output, so nothing
