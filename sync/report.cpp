@@ -688,8 +688,9 @@ ReportInput prepare_report_input(const motion::Motion& motion, const audio::Musi
   const motion::MotionBeats velocity_beats = motion::detect_motion_beats(motion, velocity);
   ReportInput in = make_report_input(motion, beats, &velocity_beats, music);
   char window[32];
-  std::snprintf(window, sizeof window, "%.2f", stpca.window_s);
-  in.motion_beat_method = "ST-PCA PC" + std::to_string(beats.component) + ", window " + window + " s";
+  std::snprintf(window, sizeof window, "%.2f", beats.window_s);
+  in.motion_beat_method = "ST-PCA PC" + std::to_string(beats.component) + ", window " + window + " s" +
+                          (stpca.window_s > 0.0 ? "" : " (automatic, median)");
   return in;
 }
 

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "motion/bvh.h"
 #include "sync/report.h"
+#include "synthetic.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -321,4 +322,15 @@ TEST_CASE("read_report_plan reads the plan JSON of cadence dance", "[sync][repor
   { std::ofstream(path) << "{\n  \"schema\": \"cadence-dance-plan\",\n  oops\n}\n"; }
   REQUIRE_THROWS_WITH(read_report_plan(path), Contains("plan.json:3: not valid JSON"));
   REQUIRE_THROWS_AS(read_report_plan(dir / "missing.json"), IoError);
+}
+
+TEST_CASE("the report names the ST-PCA window the detector used", "[sync][report]") {
+  const motion::Motion m = test::swing_motion(test::stick_skeleton(), 0.5, 8.0, 60.0);
+  const ReportInput automatic = prepare_report_input(m, nullptr);
+  // The automatic window: about one stride (two beats of 0.5 s), not the option's 0 ("window 0.00 s").
+  CHECK_THAT(automatic.motion_beat_method, Catch::Contains("(automatic, median)"));
+  CHECK_THAT(automatic.motion_beat_method, !Catch::Contains("window 0.00 s"));
+  motion::MotionBeatOptions fixed;
+  fixed.window_s = 0.5;
+  CHECK_THAT(prepare_report_input(m, nullptr, fixed).motion_beat_method, Catch::Contains("window 0.50 s"));
 }
