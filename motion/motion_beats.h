@@ -23,7 +23,7 @@
 //     the extrema (a walk slowed to 0.8x lost every beat at 0.5 s), and on dances the coarse beats, and
 //     so the tempo, move with the window (0.5 / 0.75 / 1 s: octave jumps). A window in the motion's own
 //     time unit makes the detector speed-equivariant by construction (a clip played at 0.8x gets a
-//     window 1.25x longer; dances within 5 % at 0.8x and 1.25x: 7 of 9, was 2 of 9 at a fixed 0.75 s),
+//     window 1.25x longer; dances within 5 % at 0.8x and 1.25x: 9 of 9, was 2 of 9 at a fixed 0.75 s),
 //     and local, so a dance synthesized from pieces of a long take gets the windows of those pieces (a
 //     whole-take T is set by its slowest changes: 2.2 s on a 37 s salsa whose 5 s pieces have 1.3-1.8 s).
 //     `window_s` > 0 fixes the window (the paper: 0.5 s). The connected curve is the
