@@ -350,7 +350,8 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
 // about their means over the span). From prefix sums: p1/p2 of z and |z|^2, q1/q2 of the velocity
 // u(t) = (z(t + lag) - z(t)) / (lag dt) and |u|^2 (m = n - lag velocities).
 struct PeriodSums {
-  MatrixXd p1, q1;
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor p1, q1;  // row t: the sum over frames [0, t) (rows contiguous: period() reads two of them)
   VectorXd p2, q2;
   int n = 0, m = 0;
   double period(int a, int b) const {
@@ -389,17 +390,18 @@ std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame
     PeriodSums sums;
     sums.n = n;
     sums.m = n - lag;
-    sums.p1 = MatrixXd::Zero(n + 1, r);
+    sums.p1 = PeriodSums::RowMajor::Zero(n + 1, r);
     sums.p2 = VectorXd::Zero(n + 1);
-    sums.q1 = MatrixXd::Zero(sums.m + 1, r);
+    sums.q1 = PeriodSums::RowMajor::Zero(sums.m + 1, r);
     sums.q2 = VectorXd::Zero(sums.m + 1);
     const double lag_s = lag * frame_time_s;
+    const PeriodSums::RowMajor zd = z.cast<double>();
+    Eigen::RowVectorXd u(r);
     for (int t = 0; t < n; ++t) {
-      const Eigen::RowVectorXd x = z.row(t).cast<double>();
-      sums.p1.row(t + 1) = sums.p1.row(t) + x;
-      sums.p2[t + 1] = sums.p2[t] + x.squaredNorm();
+      sums.p1.row(t + 1) = sums.p1.row(t) + zd.row(t);
+      sums.p2[t + 1] = sums.p2[t] + zd.row(t).squaredNorm();
       if (t < sums.m) {
-        const Eigen::RowVectorXd u = (z.row(t + lag).cast<double>() - x) / lag_s;
+        u = (zd.row(t + lag) - zd.row(t)) / lag_s;
         sums.q1.row(t + 1) = sums.q1.row(t) + u;
         sums.q2[t + 1] = sums.q2[t] + u.squaredNorm();
       }
@@ -756,10 +758,6 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
       Eigen::MatrixXf basis(dims, r);
       for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
       const Eigen::MatrixXf z = centred_f * basis;  // frames x r
-      // The window: fixed, or one mean period of the motion, T = 2 pi sigma_x / sigma_v (Rice: the
-      // mean period of a stationary signal; sigma over all points, x mean-removed). T scales with the
-      // motion's speed, and so do the smoothing and the detrending (fractions of the window), so the
-      // automatic detector is speed-equivariant by construction.
       // The window: fixed (window_s), or per frame the local mean period (automatic_half_widths);
       // its median sets the smoothing and the detrending and is reported.
       std::vector<double> halves;
