@@ -53,7 +53,7 @@
 //     chosen by beat tracking (track_beats: the chain of coarse beats whose intervals stay closest to
 //     multiples of TB, restarting after gaps) rather than as the inliers of one rigid grid: a dance's
 //     phase drifts against a grid over a 15 s section, and the inliers of the grid changed with any
-//     small change of TB (beats re-found after retiming onto a grid: 0.85 tracked, 0.70 grid inliers,
+//     small change of TB (beats re-found after retiming onto a grid: 0.83 tracked, 0.70 grid inliers,
 //     same windows).
 //
 // Beyond the paper:
