@@ -5,29 +5,17 @@
 # 2. `cadence inspect --json dance.bvh` for the frame and joint counts our reader sees;
 # 3. headless Blender imports dance.bvh with its BVH importer and checks it against the file (import_bvh.py);
 #    its joint and frame counts must equal ours.
-if(NOT BLENDER OR NOT EXISTS "${BLENDER}")
-  message("SKIPPED: blender is not installed (apt-get install blender); the Blender import test needs it")
-  return()
-endif()
-file(REMOVE_RECURSE "${WORK_DIR}")
-file(MAKE_DIRECTORY "${WORK_DIR}/db")
-file(GLOB clips "${DATABASE}/*.bvh")
-file(COPY ${clips} DESTINATION "${WORK_DIR}/db")
+include("${CMAKE_CURRENT_LIST_DIR}/../run_steps.cmake")
+skip_unless_installed(BLENDER blender "the Blender import test needs it")
+copy_database("${DATABASE}" "${WORK_DIR}")
 
-function(run out_var)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
-  endif()
-  set(${out_var} "${out}" PARENT_SCOPE)
-endfunction()
-run(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" --skeleton "${DATABASE}/cmu_60_01.bvh"
+run_step(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" --skeleton "${DATABASE}/cmu_60_01.bvh"
     -o "${WORK_DIR}/dance.bvh" --seed 1)
-run(info "${CADENCE}" inspect --json "${WORK_DIR}/dance.bvh")
+run_step(info "${CADENCE}" inspect --json "${WORK_DIR}/dance.bvh")
 string(JSON frames GET "${info}" frame_count)
 string(JSON joints GET "${info}" joint_count)
 
-run(out "${BLENDER}" -b --factory-startup --python-exit-code 3 --python "${SCRIPT}" -- "${WORK_DIR}/dance.bvh")
+run_step(out "${BLENDER}" -b --factory-startup --python-exit-code 3 --python "${SCRIPT}" -- "${WORK_DIR}/dance.bvh")
 message(STATUS "${out}")
 if(NOT out MATCHES "blender-import: ok [^\n]*: ([0-9]+) bones, ([0-9]+) frames")
   message(FATAL_ERROR "Blender's import did not report success:\n${out}")

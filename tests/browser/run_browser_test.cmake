@@ -8,25 +8,15 @@
 # 3. checks: no page errors (window.onerror, console.error, unhandled rejections) and no "Uncaught" in
 #    Chromium's console log, as many markers as the music has beats (the plan JSON's count), the
 #    playhead moved; then a screenshot, WORK_DIR/<page>.png.
-if(NOT CHROMIUM OR NOT EXISTS "${CHROMIUM}")
-  message("SKIPPED: chromium is not installed (apt-get install chromium); the browser test needs it")
-  return()
-endif()
-file(REMOVE_RECURSE "${WORK_DIR}")
-file(MAKE_DIRECTORY "${WORK_DIR}/db")
-file(GLOB clips "${DATABASE}/*.bvh")
-file(COPY ${clips} DESTINATION "${WORK_DIR}/db")
+include("${CMAKE_CURRENT_LIST_DIR}/../run_steps.cmake")
+skip_unless_installed(CHROMIUM chromium "the browser test needs it")
+copy_database("${DATABASE}" "${WORK_DIR}")
 
-function(run)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
-  endif()
-  message(STATUS "${out}")
-endfunction()
-run("${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" -o "${WORK_DIR}/dance.bvh" --report "${WORK_DIR}/demo.html")
-run("${CADENCE}" report --motion "${WORK_DIR}/dance.bvh" --music "${MUSIC}" --plan "${WORK_DIR}/dance.plan.json"
+run_step(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" -o "${WORK_DIR}/dance.bvh" --report "${WORK_DIR}/demo.html")
+message(STATUS "${out}")
+run_step(out "${CADENCE}" report --motion "${WORK_DIR}/dance.bvh" --music "${MUSIC}" --plan "${WORK_DIR}/dance.plan.json"
     -o "${WORK_DIR}/report.html" --json "${WORK_DIR}/metrics.json")
+message(STATUS "${out}")
 file(READ "${WORK_DIR}/dance.plan.json" plan)
 string(JSON music_beats GET "${plan}" music beat_count)
 
