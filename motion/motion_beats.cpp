@@ -353,7 +353,7 @@ struct PeriodSums {
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   RowMajor p1, q1;  // row t: the sum over frames [0, t) (rows contiguous: period() reads two of them)
   VectorXd p2, q2;
-  int n = 0, m = 0;
+  int m = 0;
   double period(int a, int b) const {
     const double count = b - a + 1;
     const double vx = (p2[b + 1] - p2[a]) / count - ((p1.row(b + 1) - p1.row(a)) / count).squaredNorm();
@@ -388,7 +388,6 @@ std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame
   std::vector<double> window(static_cast<std::size_t>(n), kStillWindowS);
   if (n > lag + 1) {
     PeriodSums sums;
-    sums.n = n;
     sums.m = n - lag;
     sums.p1 = PeriodSums::RowMajor::Zero(n + 1, r);
     sums.p2 = VectorXd::Zero(n + 1);
