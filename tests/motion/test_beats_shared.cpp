@@ -28,8 +28,8 @@ const std::vector<std::string> kLocomotion = {"02_01",       "02_01_poses", "07_
                                               "08_01_poses", "09_01_poses", "16_35_poses",
                                               "35_01_poses", "35_17_poses", "131_01"};
 // Known weakness, reported rather than hidden: 131_01 is a stylized start-walk-stop (Michael Jackson
-// styled motions) with pauses; its PC curves have irregular extrema and the tempo comes out ~20 %
-// below the foot-strike rate. Its tempo checks are CHECK_NOFAIL: printed as failures, not counted; what is
+// styled motions) whose step rate changes (1.0-1.2 s steps at the start, 0.5-0.66 s in the walk); the
+// clip's one tempo comes out ~16 % below the foot-strike rate (the median step, the walk's). Its tempo checks are CHECK_NOFAIL: printed as failures, not counted; what is
 // asserted for it is that its confidence flags the result as unreliable.
 const std::string kKnownWeak = "131_01";
 const std::vector<std::string> kDances = {"05_02_poses", "05_06",         "55_02_poses",
