@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include "audio/audio_file.h"
@@ -64,6 +65,7 @@ void finish_analysis(MusicAnalysis& out, OnsetProcessor& onset, WaveformAccumula
     out.warnings.push_back(msg.str());
     std::fill(out.envelope.values.begin(), out.envelope.values.end(), 0.0);
     std::fill(out.envelope.low_values.begin(), out.envelope.low_values.end(), 0.0);
+    out.warnings.push_back(name + ": no steady beat (confidence 0.00)");
     return;
   }
   const BeatTrack track = track_beats(out.envelope, options.beats);
@@ -76,8 +78,16 @@ void finish_analysis(MusicAnalysis& out, OnsetProcessor& onset, WaveformAccumula
   const double strongest =
       track.beat_strength.empty() ? 0.0 : *std::max_element(track.beat_strength.begin(), track.beat_strength.end());
   for (double s : track.beat_strength) out.beat_strength.push_back(strongest > 0.0 ? s / strongest : 0.0);
+  out.confidence = track.confidence;
+  out.beat_confidence = track.beat_confidence;
   if (out.beat_times_s.empty())
     out.warnings.push_back(name + ": no periodic onsets found: no tempo, no beats");
+  if (out.confidence < kNoSteadyBeatConfidence) {
+    std::ostringstream msg;
+    msg << name << ": no steady beat (confidence " << std::fixed << std::setprecision(2) << out.confidence
+        << "): the beats are a guess";
+    out.warnings.push_back(msg.str());
+  }
 }
 
 }  // namespace

@@ -14,6 +14,9 @@
 
 namespace cadence::audio {
 
+// Track confidence below which MusicAnalysis::warnings says "no steady beat" (docs/music-analysis.md).
+constexpr double kNoSteadyBeatConfidence = 0.4;
+
 struct AnalyzeOptions {
   OnsetOptions onset;
   BeatOptions beats;                     // beats.tempo holds min/max BPM and the hint
@@ -35,6 +38,9 @@ struct MusicAnalysis {
   int beats_per_bar = 0;                  // 3 or 4 with downbeats, else 0
   std::vector<double> beat_strength;      // music intensity per beat in [0, 1] (onset strength at the
                                           // beat divided by the largest), same length as beat_times_s
+  double confidence = 0.0;                // 0-1: how steady and clear the beat is (see beats.h); below
+                                          // kNoSteadyBeatConfidence the warning "no steady beat" is given
+  std::vector<double> beat_confidence;    // 0-1 per beat, same length as beat_times_s (see beats.h)
   std::vector<double> tempo_curve_times_s;  // local tempo curve (see tempo.h)
   std::vector<double> tempo_curve_bpm;
   double duration_s = 0.0;

@@ -35,16 +35,8 @@ std::string describe_format(int format) {
   return out;
 }
 
-// Opens and validates; the caller owns the handle.
-SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioInfo& out) {
-  const std::string name = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError(name + ": cannot open: no such file");
-  if (std::filesystem::is_directory(path, ec)) throw IoError(name + ": cannot open: is a directory");
-  if (std::filesystem::file_size(path, ec) == 0 && !ec) throw IoError(name + ": no audio frames (empty file)");
-  info = SF_INFO{};
-  SndfilePtr file(sf_open(name.c_str(), SFM_READ, &info));
-  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+// Checks what libsndfile read from a header and fills out; throws IoError naming the file.
+void check_info(const SF_INFO& info, const std::string& name, AudioInfo& out) {
   if (info.channels < 1) throw IoError(name + ": invalid channel count " + std::to_string(info.channels));
   const double rate = static_cast<double>(info.samplerate);
   if (rate < kMinSampleRateHz || rate > kMaxSampleRateHz) {
@@ -59,6 +51,19 @@ SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioI
   out.frames = static_cast<std::int64_t>(info.frames);
   out.duration_s = static_cast<double>(info.frames) / rate;
   out.format = describe_format(info.format);
+}
+
+// Opens and validates; the caller owns the handle.
+SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioInfo& out) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw IoError(name + ": cannot open: no such file");
+  if (std::filesystem::is_directory(path, ec)) throw IoError(name + ": cannot open: is a directory");
+  if (std::filesystem::file_size(path, ec) == 0 && !ec) throw IoError(name + ": no audio frames (empty file)");
+  info = SF_INFO{};
+  SndfilePtr file(sf_open(name.c_str(), SFM_READ, &info));
+  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+  check_info(info, name, out);
   return file;
 }
 
@@ -87,16 +92,14 @@ AudioInfo probe_audio(const std::filesystem::path& path) {
   return out;
 }
 
-AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink, std::size_t block_frames) {
-  if (block_frames == 0) throw ParameterError("read_audio_blocks: block_frames=0 must be > 0");
-  SF_INFO info;
-  AudioInfo out;
-  SndfilePtr file = open_checked(path, info, out);
-  const std::string name = path.string();
-  if (const auto [announced, available] = logged_truncation(file.get()); announced > 0)
+namespace {
+
+// Decodes an open, checked file block by block into sink (see read_audio_blocks).
+AudioInfo decode_blocks(SNDFILE* file, const SF_INFO& info, AudioInfo out, const std::string& name,
+                        const MonoBlockSink& sink, std::size_t block_frames) {
+  if (const auto [announced, available] = logged_truncation(file); announced > 0)
     throw IoError(name + ": truncated: the header announces " + std::to_string(announced) + " data bytes, the file holds " +
                   std::to_string(available));
-
   const auto channels = static_cast<std::size_t>(info.channels);
   std::vector<float> interleaved(block_frames * channels);
   std::vector<float> mono(block_frames);
@@ -105,8 +108,8 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   const bool floating = subtype == SF_FORMAT_FLOAT || subtype == SF_FORMAT_DOUBLE;
   std::int64_t decoded = 0;
   for (;;) {
-    const sf_count_t got = sf_readf_float(file.get(), interleaved.data(), static_cast<sf_count_t>(block_frames));
-    if (got < 0) throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+    const sf_count_t got = sf_readf_float(file, interleaved.data(), static_cast<sf_count_t>(block_frames));
+    if (got < 0) throw IoError(name + ": decoding failed: " + sf_strerror(file));
     if (got == 0) break;
     const auto n = static_cast<std::size_t>(got);
     if (channels == 1) {
@@ -127,8 +130,7 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
     decoded += got;
     sink(std::span<const float>(mono.data(), n));
   }
-  if (sf_error(file.get()) != SF_ERR_NO_ERROR)
-    throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+  if (sf_error(file) != SF_ERR_NO_ERROR) throw IoError(name + ": decoding failed: " + sf_strerror(file));
   if (decoded == 0) throw IoError(name + ": no audio frames could be decoded");
   // Compressed formats may announce an estimate; a shortfall of more than 1 % is a damaged file.
   if (static_cast<double>(decoded) < 0.99 * static_cast<double>(out.frames)) {
@@ -138,6 +140,56 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   out.frames = decoded;
   out.duration_s = static_cast<double>(decoded) / out.sample_rate_hz;
   return out;
+}
+
+// libsndfile virtual I/O over bytes already in memory (read only).
+struct MemoryView {
+  std::span<const std::uint8_t> bytes;
+  sf_count_t position = 0;
+};
+
+sf_count_t view_length(void* user) { return static_cast<sf_count_t>(static_cast<MemoryView*>(user)->bytes.size()); }
+sf_count_t view_seek(sf_count_t offset, int whence, void* user) {
+  auto* f = static_cast<MemoryView*>(user);
+  sf_count_t base = 0;
+  if (whence == SEEK_CUR) base = f->position;
+  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
+  f->position = std::max<sf_count_t>(0, base + offset);
+  return f->position;
+}
+sf_count_t view_read(void* ptr, sf_count_t count, void* user) {
+  auto* f = static_cast<MemoryView*>(user);
+  const auto size = static_cast<sf_count_t>(f->bytes.size());
+  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
+  if (n > 0) std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
+  f->position += n;
+  return n;
+}
+sf_count_t view_write(const void*, sf_count_t, void*) { return 0; }
+sf_count_t view_tell(void* user) { return static_cast<MemoryView*>(user)->position; }
+
+}  // namespace
+
+AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink, std::size_t block_frames) {
+  if (block_frames == 0) throw ParameterError("read_audio_blocks: block_frames=0 must be > 0");
+  SF_INFO info;
+  AudioInfo out;
+  SndfilePtr file = open_checked(path, info, out);
+  return decode_blocks(file.get(), info, out, path.string(), sink, block_frames);
+}
+
+AudioInfo read_audio_memory_blocks(std::span<const std::uint8_t> bytes, const std::string& name,
+                                   const MonoBlockSink& sink, std::size_t block_frames) {
+  if (block_frames == 0) throw ParameterError("read_audio_memory_blocks: block_frames=0 must be > 0");
+  if (bytes.empty()) throw IoError(name + ": no audio frames (empty file)");
+  MemoryView view{bytes, 0};
+  SF_VIRTUAL_IO io{view_length, view_seek, view_read, view_write, view_tell};
+  SF_INFO info{};
+  SndfilePtr file(sf_open_virtual(&io, SFM_READ, &info, &view));
+  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+  AudioInfo out;
+  check_info(info, name, out);
+  return decode_blocks(file.get(), info, out, name, sink, block_frames);
 }
 
 MonoAudio read_audio_mono(const std::filesystem::path& path) {

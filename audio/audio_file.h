@@ -44,6 +44,11 @@ using MonoBlockSink = std::function<void(std::span<const float> mono_block)>;
 AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink,
                             std::size_t block_frames = 16384);
 
+// The same on a file's bytes already in memory (libsndfile virtual I/O; e.g. the fuzzer, network input);
+// name stands for the path in the messages. Throws IoError / ParameterError as read_audio_blocks.
+AudioInfo read_audio_memory_blocks(std::span<const std::uint8_t> bytes, const std::string& name,
+                                   const MonoBlockSink& sink, std::size_t block_frames = 16384);
+
 struct MonoAudio {
   std::vector<float> samples;   // the mono mix, full scale = 1.0
   double sample_rate_hz = 0.0;

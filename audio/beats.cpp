@@ -18,6 +18,8 @@ namespace {
 // 15 % in strength (full band or bass) are grouped in pairs, so the beat is the level above.
 constexpr double kTatumMidRatio = 0.10;
 constexpr double kAccentAlternation = 0.85;
+// Beats either side of a beat over which its confidence (periodicity) is measured.
+constexpr long kConfidenceSpanBeats = 4;
 
 void validate(const BeatOptions& o) {
   auto fail = [](const char* name, double v, const char* rule) {
@@ -107,9 +109,32 @@ int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_
   return bass[1] > bass[0] ? 1 : 0;
 }
 
-// The tempo by regression over the final beat times, and the downbeats when asked for and confident.
+// Normalized autocorrelation of o[lo, hi) at lag, with the segment mean removed.
+double window_acf(const std::vector<double>& o, long lo, long hi, long lag) {
+  lo = std::max(0L, lo);
+  hi = std::min(static_cast<long>(o.size()), hi);
+  if (hi - lo < 2 * lag + 2 || lag < 1) return 0.0;
+  double mean = 0.0;
+  for (long t = lo; t < hi; ++t) mean += o[static_cast<std::size_t>(t)];
+  mean /= static_cast<double>(hi - lo);
+  double energy = 0.0, cross = 0.0;
+  for (long t = lo; t < hi; ++t) {
+    const double x = o[static_cast<std::size_t>(t)] - mean;
+    energy += x * x;
+    if (t + lag < hi) cross += x * (o[static_cast<std::size_t>(t + lag)] - mean);
+  }
+  // Scaled for the shorter overlap at this lag, so a perfectly periodic segment gives 1.
+  const double overlap = static_cast<double>(hi - lo - lag) / static_cast<double>(hi - lo);
+  return energy > 0.0 ? cross / (energy * overlap) : 0.0;
+}
+
+// The tempo by regression over the final beat times, per-beat confidence, and the downbeats when asked
+// for and confident.
 void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOptions& options) {
   track.tempo_bpm = tempo_from_beats(track.beat_times_s);
+  const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * envelope.frames_per_s);
+  track.beat_confidence = beat_periodicity(o, envelope.frames_per_s, track.beat_times_s);
+  track.confidence = track.beat_confidence.empty() ? 0.0 : percentile_of(track.beat_confidence, 0.5);
   if (!options.downbeats) return;
   const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
   if (d.confidence >= options.min_downbeat_confidence) {
@@ -215,6 +240,24 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   track.beat_times_s = std::move(times);
   finish_track(track, envelope, options);
   return track;
+}
+
+std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
+                                     const std::vector<double>& beat_times_s) {
+  const std::size_t n = beat_times_s.size();
+  std::vector<double> out(n, 0.0);
+  if (n < 3) return out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(n - 1, i + 1);
+    const double period_s = (beat_times_s[b] - beat_times_s[a]) / static_cast<double>(b - a);
+    const long lag = std::lround(period_s * frames_per_s);
+    const long centre = std::lround(beat_times_s[i] * frames_per_s);
+    const long lo = centre - kConfidenceSpanBeats * lag, hi = centre + kConfidenceSpanBeats * lag + 1;
+    double best = 0.0;
+    for (long d = -2; d <= 2; ++d) best = std::max(best, window_acf(o, lo, hi, lag + d));
+    out[i] = std::clamp((best - kPeriodicityFloor) / (kPeriodicityFull - kPeriodicityFloor), 0.0, 1.0);
+  }
+  return out;
 }
 
 Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<double>& beat_times_s) {

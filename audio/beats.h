@@ -47,6 +47,8 @@ struct BeatTrack {
   std::vector<double> downbeat_times_s;   // bar starts (subset of beat_times_s), may be empty
   int beats_per_bar = 0;                  // 3 or 4 when downbeats were found, else 0
   double downbeat_confidence = 0.0;       // relative contrast of the chosen meter and phase
+  double confidence = 0.0;                // 0-1, median of beat_confidence (0 without beats)
+  std::vector<double> beat_confidence;    // 0-1 per beat: periodicity of O around the beat (see below)
   TempoEstimate tempo;                    // the tempo estimate the tracker followed
 };
 
@@ -56,6 +58,16 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options 
 
 // Tracks beats following a given tempo estimate (e.g. computed once and reused).
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options);
+
+// Periodicity of the (smoothed) onset envelope o around each beat: the normalized autocorrelation, over
+// the frames from four beats before to four beats after, at the beat's own period (mean of its two
+// inter-beat intervals, best lag within +-2 frames), mapped linearly from [kPeriodicityFloor,
+// kPeriodicityFull] to [0, 1]. Aperiodic envelopes (noise, a steady tone) sit near 0; music with a beat
+// near 1. Figures: docs/music-analysis.md ("Confidence").
+constexpr double kPeriodicityFloor = 0.10;
+constexpr double kPeriodicityFull = 0.40;
+std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
+                                     const std::vector<double>& beat_times_s);
 
 struct Downbeats {
   std::vector<double> downbeat_times_s;

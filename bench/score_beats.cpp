@@ -1,16 +1,30 @@
-// Scores the beat tracker on a corpus directory of NAME.wav + NAME.beats (+ NAME.tempo): beat F-measure
-// (+-70 ms, beats in the first 5 s ignored, the mir_eval convention), tempo within 4 % (Acc1) and within
-// 4 % of x2, x1/2, x3, x1/3 (Acc2), mean signed offset of matched beats. Optionally scores another
-// tracker's output: --other DIR holds NAME.txt files with one beat time per line (e.g. aubiotrack's).
+// Scores the beat tracker on a corpus directory of NAME.{wav,flac} + NAME.beats (+ NAME.tempo), with
+// mir_eval's definitions (mir_eval.beat, Raffel et al., ISMIR 2014; Davies, Degara & Plumbley, "Evaluation
+// methods for musical audio beat tracking algorithms", QMUL tech. report C4DM-TR-09-06, 2009):
+//   F     beat F-measure, one-to-one matches within +-70 ms (mir_eval.beat.f_measure);
+//   CMLt  correct metrical level, total: share of beats whose phase error is below 17.5 % of the reference
+//         inter-beat interval and whose interval differs from it by less than 17.5 %
+//         (mir_eval.beat.continuity, continuity_phase_threshold = continuity_period_threshold = 0.175);
+//   AMLt  the same, best over the reference at the annotated level, the off-beat, double tempo and the two
+//         half tempi (allowed metrical levels);
+// beats in the first 5 s ignored for all of them (mir_eval.beat.trim_beats). Tempo: Acc1 within 4 %,
+// Acc2 within 4 % of x1, x2, x1/2, x3, x1/3. Also the mean signed offset of matched beats, the track
+// confidence and whether the "no steady beat" warning was given.
 //
-//   score_beats CORPUS_DIR [--other DIR --other-name NAME] [--tempo-hint BPM]
+// Split (the tuning rule of docs/music-analysis.md): --split tune keeps the files whose FNV-1a 32-bit hash
+// of the base name (file name without extension, e.g. "d2_house_118") is even, --split test the odd ones.
+// Optionally scores another tracker's output: --other DIR holds NAME.txt files with one beat time per line.
+//
+//   score_beats CORPUS_DIR [--split all|tune|test] [--other DIR --other-name NAME] [--tempo-hint BPM]
 // Prints one row per file and the means; exit code 0 (it is a report, not a test).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,6 +57,15 @@ double read_number(const fs::path& path) {
   return x;
 }
 
+std::uint32_t fnv1a(const std::string& s) {
+  std::uint32_t h = 2166136261u;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 16777619u;
+  }
+  return h;
+}
+
 bool tempo_ok(double est, double ref, double tol = 0.04) { return ref > 0 && std::abs(est - ref) <= tol * ref; }
 
 double mean_offset(const std::vector<double>& ref, const std::vector<double>& est) {
@@ -56,21 +79,81 @@ double mean_offset(const std::vector<double>& ref, const std::vector<double>& es
   return n ? sum / n : 0.0;
 }
 
+// mir_eval.beat._get_reference_beat_variations: annotated, off-beat, double, half (odd), half (even).
+std::vector<std::vector<double>> reference_variations(const std::vector<double>& ref) {
+  std::vector<double> dbl;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    dbl.push_back(ref[i]);
+    if (i + 1 < ref.size()) dbl.push_back(0.5 * (ref[i] + ref[i + 1]));
+  }
+  std::vector<double> off, half_odd, half_even;
+  for (std::size_t i = 1; i < dbl.size(); i += 2) off.push_back(dbl[i]);
+  for (std::size_t i = 0; i < ref.size(); ++i) (i % 2 == 0 ? half_odd : half_even).push_back(ref[i]);
+  return {ref, off, dbl, half_odd, half_even};
+}
+
+// Total continuity accuracy of est against one reference (the loop of mir_eval.beat.continuity).
+double continuity_total(const std::vector<double>& ref, const std::vector<double>& est, double threshold = 0.175) {
+  if (ref.size() < 2 || est.size() < 2) return 0.0;
+  const std::size_t n_annotations = std::max(ref.size(), est.size());
+  std::vector<bool> used(ref.size(), false);
+  std::size_t successes = 0;
+  for (std::size_t m = 0; m < est.size(); ++m) {
+    std::size_t nearest = 0;
+    for (std::size_t k = 1; k < ref.size(); ++k)
+      if (std::abs(est[m] - ref[k]) < std::abs(est[m] - ref[nearest])) nearest = k;
+    if (used[nearest]) continue;
+    const bool first = m == 0 || nearest == 0;
+    const double ref_interval = first && nearest + 1 < ref.size() ? ref[nearest + 1] - ref[nearest]
+                                                                  : ref[nearest] - ref[nearest - 1];
+    const double est_interval = first && m + 1 < est.size() ? est[m + 1] - est[m] : est[m] - est[m - 1];
+    if (!(ref_interval > 0.0)) continue;
+    const double phase = std::abs(est[m] - ref[nearest]) / ref_interval;
+    const double period = std::abs(1.0 - est_interval / ref_interval);
+    if (phase < threshold && period < threshold) {
+      used[nearest] = true;
+      ++successes;
+    }
+  }
+  return static_cast<double>(successes) / static_cast<double>(n_annotations);
+}
+
+struct Scores {
+  double f = 0.0, cmlt = 0.0, amlt = 0.0;
+};
+
+Scores score(const std::vector<double>& ref5, const std::vector<double>& est5) {
+  Scores s;
+  s.f = cadence::beat_f_measure(ref5, est5, 0.070);
+  const auto variations = reference_variations(ref5);
+  s.cmlt = continuity_total(variations[0], est5);
+  for (const auto& v : variations) s.amlt = std::max(s.amlt, continuity_total(v, est5));
+  return s;
+}
+
+bool has_warning(const cadence::audio::MusicAnalysis& a, const std::string& what) {
+  for (const auto& w : a.warnings)
+    if (w.find(what) != std::string::npos) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr << "usage: score_beats CORPUS_DIR [--other DIR] [--other-name NAME] [--tempo-hint BPM]\n";
+    std::cerr << "usage: score_beats CORPUS_DIR [--split all|tune|test] [--other DIR] [--other-name NAME] "
+                 "[--tempo-hint BPM]\n";
     return 2;
   }
   const fs::path dir = argv[1];
   fs::path other;
-  std::string other_name = "other";
+  std::string other_name = "other", split = "all";
   cadence::audio::AnalyzeOptions options;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
     if (key == "--other") other = argv[i + 1];
     else if (key == "--other-name") other_name = argv[i + 1];
+    else if (key == "--split") split = argv[i + 1];
     else if (key == "--tempo-hint") options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
   }
   // Optional: manifest.json with per-file "downbeats" (bar starts, s) and "meter".
@@ -89,36 +172,47 @@ int main(int argc, char** argv) {
   double sum_down_f = 0.0;
   int meter_ok = 0, down_files = 0;
   std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".wav" && fs::exists(fs::path(e.path()).replace_extension(".beats")))
-      files.push_back(e.path());
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const auto ext = e.path().extension();
+    if ((ext != ".wav" && ext != ".flac") || !fs::exists(fs::path(e.path()).replace_extension(".beats"))) continue;
+    const bool even = fnv1a(e.path().stem().string()) % 2 == 0;
+    if ((split == "tune" && !even) || (split == "test" && even)) continue;
+    files.push_back(e.path());
+  }
   std::sort(files.begin(), files.end());
 
-  std::printf("%-28s %7s %7s %6s %5s %5s %8s %4s %6s", "file", "refBPM", "estBPM", "F", "acc1", "acc2", "off_ms", "bpb", "downF");
-  if (!other.empty()) std::printf(" | %-6s %6s %7s", other_name.c_str(), "F", "BPM");
+  std::printf("%-44s %7s %7s %6s %6s %6s %5s %5s %8s %5s %4s %6s", "file", "refBPM", "estBPM", "F", "CMLt", "AMLt",
+              "acc1", "acc2", "off_ms", "conf", "bpb", "downF");
+  if (!other.empty()) std::printf(" | %-6s %6s %6s %7s", other_name.c_str(), "F", "AMLt", "BPM");
   std::printf("\n");
-  double sum_f = 0.0, sum_other_f = 0.0;
-  int acc1 = 0, acc2 = 0, other_acc1 = 0;
-  for (const fs::path& wav : files) {
-    const std::string name = wav.stem().string();
-    const std::vector<double> ref = read_times(fs::path(wav).replace_extension(".beats"));
-    const double ref_bpm = read_number(fs::path(wav).replace_extension(".tempo"));
+  Scores sum, sum_other;
+  double min_conf = std::numeric_limits<double>::infinity(), sum_conf = 0.0;
+  int acc1 = 0, acc2 = 0, other_acc1 = 0, warned = 0;
+  for (const fs::path& file : files) {
+    const std::string name = file.stem().string();
+    const std::vector<double> ref = read_times(fs::path(file).replace_extension(".beats"));
+    const double ref_bpm = read_number(fs::path(file).replace_extension(".tempo"));
     cadence::audio::MusicAnalysis a;
     try {
-      a = cadence::audio::analyze_music(wav, options);
+      a = cadence::audio::analyze_music(file, options);
     } catch (const cadence::Error& e) {
-      std::printf("%-28s error: %s\n", name.c_str(), e.what());
+      std::printf("%-44s error: %s\n", name.c_str(), e.what());
       continue;
     }
     const auto ref5 = cadence::trim_beats(ref, 5.0);
     const auto est5 = cadence::trim_beats(a.beat_times_s, 5.0);
-    const double f = cadence::beat_f_measure(ref5, est5, 0.070);
+    const Scores s = score(ref5, est5);
     const bool ok1 = tempo_ok(a.tempo_bpm, ref_bpm);
     bool ok2 = false;
     for (double m : {1.0, 2.0, 0.5, 3.0, 1.0 / 3.0}) ok2 = ok2 || tempo_ok(a.tempo_bpm, ref_bpm * m);
-    sum_f += f;
+    sum.f += s.f;
+    sum.cmlt += s.cmlt;
+    sum.amlt += s.amlt;
     acc1 += ok1;
     acc2 += ok2;
+    sum_conf += a.confidence;
+    min_conf = std::min(min_conf, a.confidence);
+    warned += has_warning(a, "no steady beat");
     int meter = 0;
     const auto ref_down = cadence::trim_beats(reference_downbeats(name, meter), 5.0);
     double down_f = -1.0;
@@ -128,22 +222,28 @@ int main(int argc, char** argv) {
       meter_ok += a.beats_per_bar == meter;
       ++down_files;
     }
-    std::printf("%-28s %7.2f %7.2f %6.3f %5s %5s %8.1f %4d %6.3f", name.c_str(), ref_bpm, a.tempo_bpm, f, ok1 ? "yes" : "no",
-                ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5), a.beats_per_bar, down_f);
+    std::printf("%-44s %7.2f %7.2f %6.3f %6.3f %6.3f %5s %5s %8.1f %5.2f %4d %6.3f", name.c_str(), ref_bpm, a.tempo_bpm,
+                s.f, s.cmlt, s.amlt, ok1 ? "yes" : "no", ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5),
+                a.confidence, a.beats_per_bar, down_f);
     if (!other.empty()) {
       const std::vector<double> est = read_times(other / (name + ".txt"));
-      const double fo = cadence::beat_f_measure(ref5, cadence::trim_beats(est, 5.0), 0.070);
-      double bpm_o = 0.0;
-      if (est.size() >= 2) bpm_o = cadence::audio::tempo_from_beats(est);
-      sum_other_f += fo;
+      const Scores so = score(ref5, cadence::trim_beats(est, 5.0));
+      const double bpm_o = est.size() >= 2 ? cadence::audio::tempo_from_beats(est) : 0.0;
+      sum_other.f += so.f;
+      sum_other.amlt += so.amlt;
       other_acc1 += tempo_ok(bpm_o, ref_bpm);
-      std::printf(" | %-6s %6.3f %7.2f", "", fo, bpm_o);
+      std::printf(" | %-6s %6.3f %6.3f %7.2f", "", so.f, so.amlt, bpm_o);
     }
     std::printf("\n");
   }
-  const double n = static_cast<double>(files.size());
-  std::printf("mean F %.3f, tempo Acc1 %d/%zu, Acc2 %d/%zu", n ? sum_f / n : 0.0, acc1, files.size(), acc2, files.size());
-  if (!other.empty()) std::printf(" | %s: mean F %.3f, tempo Acc1 %d/%zu", other_name.c_str(), n ? sum_other_f / n : 0.0, other_acc1, files.size());
+  const double n = std::max<double>(1.0, static_cast<double>(files.size()));
+  std::printf("%s (%zu files, split %s): mean F %.3f, CMLt %.3f, AMLt %.3f, tempo Acc1 %d/%zu = %.3f, Acc2 %d/%zu, "
+              "confidence mean %.2f min %.2f, 'no steady beat' on %d",
+              dir.filename().string().c_str(), files.size(), split.c_str(), sum.f / n, sum.cmlt / n, sum.amlt / n,
+              acc1, files.size(), acc1 / n, acc2, files.size(), sum_conf / n, files.empty() ? 0.0 : min_conf, warned);
+  if (!other.empty())
+    std::printf(" | %s: mean F %.3f, AMLt %.3f, tempo Acc1 %d/%zu", other_name.c_str(), sum_other.f / n,
+                sum_other.amlt / n, other_acc1, files.size());
   std::printf("\n");
   if (down_files > 0)
     std::printf("downbeats: mean F %.3f (+-70 ms, after 5 s), meter right on %d/%d\n", sum_down_f / down_files, meter_ok, down_files);

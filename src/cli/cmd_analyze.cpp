@@ -19,6 +19,8 @@ nlohmann::json analysis_json(const audio::MusicAnalysis& a, const std::string& f
                       {"downbeat_times_s", a.downbeat_times_s},
                       {"beats_per_bar", a.beats_per_bar},
                       {"beat_strength", a.beat_strength},
+                      {"confidence", a.confidence},
+                      {"beat_confidence", a.beat_confidence},
                       {"tempo_curve", {{"times_s", a.tempo_curve_times_s}, {"tempo_bpm", a.tempo_curve_bpm}}},
                       {"duration_s", a.duration_s},
                       {"sample_rate_hz", a.sample_rate_hz},
@@ -72,6 +74,8 @@ int run_analyze(const AnalyzeCmdOptions& o) {
   std::cout << std::fixed << std::setprecision(2) << o.music << ": tempo " << a.tempo_bpm << " BPM, "
             << a.beat_times_s.size() << " beats";
   if (a.beats_per_bar > 0) std::cout << ", " << a.beats_per_bar << " beats per bar";
+  std::cout << ", confidence " << a.confidence;
+  if (a.confidence < audio::kNoSteadyBeatConfidence) std::cout << " (no steady beat)";
   std::cout << ", " << std::setprecision(3) << a.duration_s << " s\n";
   return kExitOk;
 }
