@@ -18,6 +18,15 @@ namespace {
 // 15 % in strength (full band or bass) are grouped in pairs, so the beat is the level above.
 constexpr double kTatumMidRatio = 0.10;
 constexpr double kAccentAlternation = 0.85;
+// Metrical level (beats.h): midpoint ratios below which a level's midpoints count as empty and above which
+// as filled, the periodicity a relative level needs, the share of the current level's onset strength its
+// beats must reach, and the midpoint ratio a non-binary relative needs. Chosen on the tuning half of
+// audio-dev2 (docs/music-analysis.md).
+constexpr double kEmptyMidpoints = 0.25;
+constexpr double kFilledMidpoints = 0.5;
+constexpr double kLevelPeriodicity = 0.25;
+constexpr double kLevelOnShare = 0.75;
+constexpr double kRelativeMidpoints = 0.35;
 // Beats either side of a beat over which its confidence (periodicity) is measured.
 constexpr long kConfidenceSpanBeats = 4;
 
@@ -128,6 +137,27 @@ double window_acf(const std::vector<double>& o, long lo, long hi, long lag) {
   return energy > 0.0 ? cross / (energy * overlap) : 0.0;
 }
 
+// Per beat: the best normalized autocorrelation of o within +-kConfidenceSpanBeats beats, at the beat's
+// own period (mean of its two inter-beat intervals) +-2 frames, or (with pairs) at twice that period too.
+std::vector<double> beat_acf(const std::vector<double>& o, double frames_per_s, const std::vector<double>& beat_times_s,
+                             bool pairs) {
+  const std::size_t n = beat_times_s.size();
+  std::vector<double> out(n, 0.0);
+  if (n < 3) return out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(n - 1, i + 1);
+    const double period_s = (beat_times_s[b] - beat_times_s[a]) / static_cast<double>(b - a);
+    const long lag = std::lround(period_s * frames_per_s);
+    const long centre = std::lround(beat_times_s[i] * frames_per_s);
+    const long lo = centre - kConfidenceSpanBeats * lag, hi = centre + kConfidenceSpanBeats * lag + 1;
+    double best = -1.0;
+    for (long multiple = 1; multiple <= (pairs ? 2 : 1); ++multiple)
+      for (long d = -2; d <= 2; ++d) best = std::max(best, window_acf(o, lo, hi, multiple * lag + d));
+    out[i] = best;
+  }
+  return out;
+}
+
 // The tempo by regression over the final beat times, per-beat confidence, and the downbeats when asked
 // for and confident.
 void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOptions& options) {
@@ -146,25 +176,99 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
 
 }  // namespace
 
-BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
-  validate(options);
-  const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
-  BeatTrack track = track_beats(envelope, tempo, options);
-  const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
-  if (!options.metrical_check || hinted || !(0.5 * tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
+namespace {
+
+TempoEstimate scaled(const TempoEstimate& tempo, double ratio) {
+  TempoEstimate out = tempo;
+  out.tempo_bpm *= ratio;
+  for (double& b : out.curve_bpm) b *= ratio;
+  return out;
+}
+
+// What a tracked level looks like: mean onset strength at its beats and at the midpoints between them,
+// and its median periodicity (beat_periodicity at the beat period alone, before the [0, 1] mapping).
+struct LevelEvidence {
+  double on = 0.0;
+  double mid = 0.0;
+  double periodicity = 0.0;
+  double mid_ratio() const { return on > 0.0 ? mid / on : 0.0; }
+};
+
+LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
+  LevelEvidence e;
+  const std::size_t n = beats_s.size();
+  if (n < 4) return e;
+  const double fps = envelope.frames_per_s;
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    e.on += peak_near(envelope.values, fps, beats_s[i], reach);
+    e.mid += peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+  }
+  e.on /= static_cast<double>(n - 1);
+  e.mid /= static_cast<double>(n - 1);
+  e.periodicity = percentile_of(beat_acf(envelope.values, fps, beats_s, false), 0.5);
+  return e;
+}
+
+double prior_distance(double bpm, const TempoOptions& o) { return std::abs(std::log2(bpm / o.prior_center_bpm)); }
+
+// Relative levels (see beats.h, "Metrical level"): a level with empty midpoints is a dotted or triplet
+// relative of the beat (or the tatum), so its 3:2, 3:4, 4:3, 2:3 and 3:1 relatives are tried; a level
+// with well-filled midpoints is the level below the beat's subdivision, so its double is tried. A
+// relative qualifies when it is periodic, its beats land on onsets about as strong, and (for the
+// non-binary ones) its own midpoints are filled; the qualifying level nearest the prior centre wins.
+BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  const LevelEvidence current = level_evidence(envelope, track.beat_times_s);
+  if (!(current.on > 0.0)) return track;
+  const bool empty = current.mid_ratio() < kEmptyMidpoints;
+  const bool filled = current.mid_ratio() >= kFilledMidpoints;
+  if (!empty && !filled) return track;
+  std::vector<double> ratios;
+  if (empty) ratios = {1.5, 0.75, 4.0 / 3.0, 2.0 / 3.0, 3.0};
+  else ratios = {2.0};
+  BeatTrack best = track;
+  double best_distance = empty ? std::numeric_limits<double>::infinity() : prior_distance(track.tempo.tempo_bpm, options.tempo);
+  for (double r : ratios) {
+    const double bpm = track.tempo.tempo_bpm * r;
+    if (bpm < options.tempo.min_bpm || bpm > options.tempo.max_bpm) continue;
+    BeatTrack candidate = track_beats(envelope, scaled(track.tempo, r), options);
+    const LevelEvidence e = level_evidence(envelope, candidate.beat_times_s);
+    const bool ok = e.periodicity >= kLevelPeriodicity && e.on >= kLevelOnShare * current.on &&
+                    (!empty || e.mid_ratio() >= kRelativeMidpoints);
+    const double distance = prior_distance(candidate.tempo.tempo_bpm, options.tempo);
+    if (ok && distance < best_distance) {
+      best = std::move(candidate);
+      best_distance = distance;
+    }
+  }
+  return best;
+}
+
+// The metrical check (see beats.h): a tatum-level track is lifted one level, every other beat kept.
+BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  if (!(0.5 * track.tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
   const int phase = tatum_phase(envelope, track.beat_times_s);
   if (phase < 0) return track;
   // One level up: every other beat, on the phase with the stronger bass onsets.
   BeatTrack up;
-  up.tempo = tempo;
-  up.tempo.tempo_bpm *= 0.5;
-  for (double& b : up.tempo.curve_bpm) b *= 0.5;
+  up.tempo = scaled(track.tempo, 0.5);
   for (std::size_t i = static_cast<std::size_t>(phase); i < track.beat_times_s.size(); i += 2) {
     up.beat_times_s.push_back(track.beat_times_s[i]);
     up.beat_strength.push_back(track.beat_strength[i]);
   }
   finish_track(up, envelope, options);
   return up;
+}
+
+}  // namespace
+
+BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
+  validate(options);
+  const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
+  const BeatTrack track = track_beats(envelope, tempo, options);
+  const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
+  if (!options.metrical_check || hinted) return track;
+  return lift_tatum(envelope, relative_level(envelope, track, options), options);
 }
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {
@@ -244,19 +348,8 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
 
 std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
                                      const std::vector<double>& beat_times_s) {
-  const std::size_t n = beat_times_s.size();
-  std::vector<double> out(n, 0.0);
-  if (n < 3) return out;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(n - 1, i + 1);
-    const double period_s = (beat_times_s[b] - beat_times_s[a]) / static_cast<double>(b - a);
-    const long lag = std::lround(period_s * frames_per_s);
-    const long centre = std::lround(beat_times_s[i] * frames_per_s);
-    const long lo = centre - kConfidenceSpanBeats * lag, hi = centre + kConfidenceSpanBeats * lag + 1;
-    double best = 0.0;
-    for (long d = -2; d <= 2; ++d) best = std::max(best, window_acf(o, lo, hi, lag + d));
-    out[i] = std::clamp((best - kPeriodicityFloor) / (kPeriodicityFull - kPeriodicityFloor), 0.0, 1.0);
-  }
+  std::vector<double> out = beat_acf(o, frames_per_s, beat_times_s, true);
+  for (double& v : out) v = std::clamp((v - kPeriodicityFloor) / (kPeriodicityFull - kPeriodicityFloor), 0.0, 1.0);
   return out;
 }
 

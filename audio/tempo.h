@@ -22,7 +22,8 @@ struct TempoOptions {
   double min_bpm = 40.0;               // lowest tempo considered, (0, max_bpm)
   double max_bpm = 240.0;              // highest tempo considered, (min_bpm, 400]
   double tempo_hint_bpm = 0.0;         // 0 = none; else the prior is centred here, in [min_bpm, max_bpm]
-  double prior_center_bpm = 120.0;     // centre of the log-normal prior without a hint, BPM
+  double prior_center_bpm = 130.0;     // centre of the log-normal prior without a hint, BPM (chosen on
+                                       // the tuning half of audio-dev2, docs/music-analysis.md)
   double prior_width_octaves = 1.0;    // its standard deviation in octaves, > 0
   double hint_width_octaves = 0.2;     // the prior's width around a hint, > 0
   double window_s = 8.0;               // local tempo window, s, >= 2

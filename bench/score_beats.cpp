@@ -16,6 +16,7 @@
 // Optionally scores another tracker's output: --other DIR holds NAME.txt files with one beat time per line.
 //
 //   score_beats CORPUS_DIR [--split all|tune|test] [--other DIR --other-name NAME] [--tempo-hint BPM]
+//               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off]   (to tune on a split)
 // Prints one row per file and the means; exit code 0 (it is a report, not a test).
 #include <algorithm>
 #include <cmath>
@@ -155,6 +156,9 @@ int main(int argc, char** argv) {
     else if (key == "--other-name") other_name = argv[i + 1];
     else if (key == "--split") split = argv[i + 1];
     else if (key == "--tempo-hint") options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
+    else if (key == "--prior-center") options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
+    else if (key == "--prior-width") options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
+    else if (key == "--metrical-check") options.beats.metrical_check = std::string(argv[i + 1]) == "on";
   }
   // Optional: manifest.json with per-file "downbeats" (bar starts, s) and "meter".
   nlohmann::json manifest;
