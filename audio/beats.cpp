@@ -27,6 +27,10 @@ constexpr double kFilledMidpoints = 0.5;
 constexpr double kLevelPeriodicity = 0.25;
 constexpr double kLevelOnShare = 0.75;
 constexpr double kRelativeMidpoints = 0.35;
+// Flux at a beat (in OnsetEnvelope::flux_scale units) below which its confidence is scaled down: a note
+// onset raises the log10 level of several bands by ~0.5 or more each, while the leakage and rounding
+// flicker of a steady tone sums to a few tenths over all bands.
+constexpr double kMinBeatFlux = 1.0;
 // Beats either side of a beat over which its confidence (periodicity) is measured.
 constexpr long kConfidenceSpanBeats = 4;
 
@@ -164,6 +168,14 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
   track.tempo_bpm = tempo_from_beats(track.beat_times_s);
   const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * envelope.frames_per_s);
   track.beat_confidence = beat_periodicity(o, envelope.frames_per_s, track.beat_times_s);
+  // A beat whose flux is a flicker far below one note's onset marks no onset, however periodic.
+  if (envelope.flux_scale > 0.0) {
+    const long reach = std::max(1L, std::lround(0.02 * envelope.frames_per_s));
+    for (std::size_t i = 0; i < track.beat_times_s.size(); ++i) {
+      const double flux = envelope.flux_scale * peak_near(envelope.values, envelope.frames_per_s, track.beat_times_s[i], reach);
+      track.beat_confidence[i] *= std::min(1.0, flux / kMinBeatFlux);
+    }
+  }
   track.confidence = track.beat_confidence.empty() ? 0.0 : percentile_of(track.beat_confidence, 0.5);
   if (!options.downbeats) return;
   const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);

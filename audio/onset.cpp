@@ -297,7 +297,7 @@ OnsetEnvelope OnsetProcessor::finish() {
   if (m.decimator) m.decimator->finish([&m](std::span<const float> out) { m.stft->push(out); });
   m.stft->finish();
   const auto normalize = [](std::vector<double>& v) {
-    if (v.empty()) return;
+    if (v.empty()) return 0.0;
     double mean = 0.0;
     for (double x : v) mean += x;
     mean /= static_cast<double>(v.size());
@@ -308,8 +308,9 @@ OnsetEnvelope OnsetProcessor::finish() {
       for (double& x : v) x /= sd;
     else
       std::fill(v.begin(), v.end(), 0.0);
+    return sd;
   };
-  normalize(m.flux);
+  env.flux_scale = normalize(m.flux);
   normalize(m.low_flux);
   env.values = std::move(m.flux);
   env.low_values = std::move(m.low_flux);

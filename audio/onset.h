@@ -45,6 +45,9 @@ struct OnsetEnvelope {
   double frames_per_s = 0.0;       // frames per second (> 0 for a valid envelope)
   std::vector<double> values{};    // onset strength per frame, >= 0, normalized (std 1 unless silent)
   std::vector<double> low_values{};  // same for the bass bands only; may be empty (e.g. user-supplied)
+  double flux_scale = 0.0;         // the standard deviation values were divided by (log10 level rises
+                                   // summed over bands): values * flux_scale tells real onsets from the
+                                   // leakage flicker of a steady tone. 0 = unknown (user-supplied envelope)
   int tonal_band_count = 0;        // bands per frame in tonal_levels (0 = none)
   std::vector<std::uint8_t> tonal_levels{};  // frames x tonal_band_count, row-major: round(40 * log10(1 +
                                            // log_gain * m)) of the 60 Hz - 2 kHz bands; may be empty

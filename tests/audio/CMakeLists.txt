@@ -5,6 +5,7 @@ add_executable(tests_audio
   test_onset.cpp
   test_tempo.cpp
   test_beats.cpp
+  test_meter.cpp
   test_analyze.cpp
 )
 # libsndfile directly too: the decoding tests write FLAC / Ogg fixtures that cadence::audio only reads.

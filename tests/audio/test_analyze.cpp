@@ -1,6 +1,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numbers>
+#include <random>
+#include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -58,8 +61,49 @@ TEST_CASE("silence is not an error: tempo 0, no beats, a warning", "[audio][anal
   const auto a = analyze_samples(x, 22050.0, {}, "quiet.wav");
   CHECK(a.tempo_bpm == 0.0);
   CHECK(a.beat_times_s.empty());
-  REQUIRE(a.warnings.size() == 1);
+  CHECK(a.confidence == 0.0);
+  REQUIRE(a.warnings.size() == 2);
   CHECK_THAT(a.warnings.front(), Catch::Contains("quiet.wav: silent"));
+  CHECK_THAT(a.warnings.back(), Catch::Contains("quiet.wav: no steady beat"));
+}
+
+namespace {
+
+bool warns_no_steady_beat(const cadence::audio::MusicAnalysis& a) {
+  return std::any_of(a.warnings.begin(), a.warnings.end(),
+                     [](const std::string& w) { return w.find("no steady beat") != std::string::npos; });
+}
+
+}  // namespace
+
+TEST_CASE("a steady tone and white noise: confidence <= 0.3 and 'no steady beat'", "[audio][analyze][confidence]") {
+  constexpr double rate = 22050.0;
+  std::vector<float> tone(static_cast<std::size_t>(20 * rate)), noise(tone.size());
+  std::mt19937 rng(3);
+  std::normal_distribution<float> gauss(0.0f, 0.2f);
+  for (std::size_t i = 0; i < tone.size(); ++i) {
+    tone[i] = static_cast<float>(0.5 * std::sin(2.0 * std::numbers::pi * 440.0 * static_cast<double>(i) / rate));
+    noise[i] = gauss(rng);
+  }
+  for (const auto* x : {&tone, &noise}) {
+    const auto a = analyze_samples(*x, rate, {}, x == &tone ? "tone" : "noise");
+    INFO((x == &tone ? "tone" : "noise") << ": confidence " << a.confidence << ", " << a.beat_times_s.size()
+                                          << " beats, flux scale " << a.envelope.flux_scale);
+    CHECK(a.confidence <= 0.3);
+    CHECK(warns_no_steady_beat(a));
+    CHECK(a.beat_confidence.size() == a.beat_times_s.size());
+  }
+}
+
+TEST_CASE("a drum pattern: confidence >= 0.5 per track and on most beats, no warning", "[audio][analyze][confidence]") {
+  const auto truth = cadence::test::beat_grid(0.3, 19.5, {104.0});
+  const auto a = analyze_samples(cadence::test::drum_pattern(truth, 20.0, 22050.0), 22050.0);
+  CHECK(a.confidence >= 0.5);
+  CHECK_FALSE(warns_no_steady_beat(a));
+  REQUIRE(a.beat_confidence.size() == a.beat_times_s.size());
+  const auto confident = std::count_if(a.beat_confidence.begin(), a.beat_confidence.end(), [](double c) { return c >= 0.5; });
+  CHECK(static_cast<double>(confident) >= 0.8 * static_cast<double>(a.beat_confidence.size()));
+  for (double c : a.beat_confidence) CHECK((c >= 0.0 && c <= 1.0));
 }
 
 TEST_CASE("a bad waveform resolution is a ParameterError", "[audio][analyze]") {
