@@ -4,7 +4,8 @@
 add_executable(score_beats score_beats.cpp)
 target_link_libraries(score_beats PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(bench_audio bench_audio.cpp)
-target_link_libraries(bench_audio PRIVATE cadence::audio cadence_warnings)
+# libsndfile directly too: the 1-hour file is written block by block, never held in memory.
+target_link_libraries(bench_audio PRIVATE cadence::audio PkgConfig::SNDFILE cadence_warnings)
 
 # Motion model: BVH read/write and forward kinematics throughput (issue 2).
 add_executable(bench_motion bench_motion.cpp)

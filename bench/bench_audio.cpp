@@ -3,8 +3,11 @@
 // over repeated runs (single thread), the peak resident memory of one analysis in a fresh process, and,
 // when `aubiotrack` (Debian aubio-tools) is on the PATH, its median time on the same file.
 // Targets (issue 4): 5 minutes in <= 0.3 s with peak memory <= 50 MB; cost linear in duration.
+// With --hour it also writes a 1-hour file (one synthesized minute repeated, written block by block) and
+// reports one analysis's CPU time and peak memory (issue 11: memory must not grow with duration beyond the
+// per-frame results).
 //
-//   bench_audio [--runs N] [--keep DIR]       (internal: bench_audio --measure-memory FILE)
+//   bench_audio [--runs N] [--keep DIR] [--hour]     (internal: bench_audio --measure-memory FILE)
 #include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
@@ -20,6 +23,8 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include <sndfile.h>
 
 #include "audio/analyze.h"
 #include "audio/audio_file.h"
@@ -78,6 +83,25 @@ double child_peak_mb(const std::string& self, const fs::path& file) {
   return mb;
 }
 
+// 44.1 kHz stereo 16-bit WAV of `minutes` minutes: one synthesized minute (123 beats, so it repeats
+// seamlessly) written again and again through libsndfile, so the file is never held in memory.
+void write_long_wav(const fs::path& file, int minutes) {
+  const auto minute = synth_music(60.0);
+  std::vector<float> stereo(2 * minute.size());
+  for (std::size_t i = 0; i < minute.size(); ++i) stereo[2 * i] = stereo[2 * i + 1] = minute[i];
+  SF_INFO info{};
+  info.samplerate = static_cast<int>(kRate);
+  info.channels = 2;
+  info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+  SNDFILE* out = sf_open(file.c_str(), SFM_WRITE, &info);
+  if (!out) {
+    std::fprintf(stderr, "bench_audio: cannot write %s: %s\n", file.c_str(), sf_strerror(nullptr));
+    std::exit(1);
+  }
+  for (int m = 0; m < minutes; ++m) sf_writef_float(out, stereo.data(), static_cast<sf_count_t>(minute.size()));
+  sf_close(out);
+}
+
 bool have_aubio() { return std::system("command -v aubiotrack >/dev/null 2>&1") == 0; }
 
 }  // namespace
@@ -92,9 +116,12 @@ int main(int argc, char** argv) {
   }
   int runs = 7;
   fs::path keep;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--runs") runs = std::max(1, std::atoi(argv[i + 1]));
-    if (std::string(argv[i]) == "--keep") keep = argv[i + 1];
+  bool hour = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string key = argv[i];
+    if (key == "--hour") hour = true;
+    if (i + 1 < argc && key == "--runs") runs = std::max(1, std::atoi(argv[++i]));
+    else if (i + 1 < argc && key == "--keep") keep = argv[++i];
   }
   const fs::path dir = keep.empty() ? fs::temp_directory_path() / ("cadence-bench-audio-" + std::to_string(getpid())) : keep;
   fs::create_directories(dir);
@@ -142,6 +169,15 @@ int main(int argc, char** argv) {
     }
     std::printf("%8.2f %10.3f %10.3f %14.4f %9.1f %8.2f %7zu %14.3f %12.3f\n", minutes, t, c, c / minutes, mb, a.tempo_bpm,
                 a.beat_times_s.size(), aubio_s, aubio_cpu_s);
+  }
+  if (hour) {
+    const fs::path file = dir / "music_hour.wav";
+    if (!fs::exists(file)) write_long_wav(file, 60);
+    const double c0 = cpu_seconds();
+    const auto a = cadence::audio::analyze_music(file);
+    const double c = cpu_seconds() - c0;
+    std::printf("%8.2f %10s %10.3f %14.4f %9.1f %8.2f %7zu\n", 60.0, "-", c, c / 60.0, child_peak_mb(argv[0], file),
+                a.tempo_bpm, a.beat_times_s.size());
   }
   if (keep.empty()) fs::remove_all(dir);
   return 0;

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Bounded libFuzzer run of the BVH reader; fails (exit 1) on any crash, sanitizer report, timeout,
-# out-of-memory or other finding, and keeps the offending inputs in fuzz-findings/.
+# Bounded libFuzzer run of the BVH reader (fuzz_bvh) or the audio path (fuzz_audio); fails (exit 1) on
+# any crash, sanitizer report, timeout, out-of-memory or other finding, and keeps the offending inputs in
+# fuzz-findings/.
 #
 #   bash fuzz/run.sh BINARY [SECONDS]     e.g. bash fuzz/run.sh build-fuzz/fuzz/fuzz_bvh 60
 #
-# Seed corpus: the fixtures in tests/data and the first frames of each clip in examples/db.
+# Seed corpus: fuzz_bvh - the fixtures in tests/data and the first frames of each clip in examples/db;
+# fuzz_audio - fuzz/corpus_audio (tiny WAV 8/16/24-bit/float, FLAC, Ogg Vorbis, AIFF files) and the
+# regression inputs in fuzz/regressions_audio (inputs that once crashed, if any).
 set -euo pipefail
 if (($# < 1)); then
   echo "usage: bash fuzz/run.sh BINARY [SECONDS]" >&2
@@ -20,6 +23,14 @@ trap 'rm -rf "$work"' EXIT
 corpus="$work/corpus"
 artifacts="$work/artifacts"
 mkdir -p "$corpus" "$artifacts"
+max_len=16384
+dict=(-dict="$root/fuzz/bvh.dict")
+if [[ "$(basename "$binary")" == fuzz_audio ]]; then
+  cp "$root"/fuzz/corpus_audio/* "$corpus"/
+  [[ -d "$root/fuzz/regressions_audio" ]] && cp "$root"/fuzz/regressions_audio/* "$corpus"/ 2>/dev/null || true
+  max_len=32768
+  dict=()
+else
 cp "$root"/tests/data/*.bvh "$corpus"/
 # Whole clips are megabytes; their hierarchy and three frames make a small seed of the same shape.
 for clip in "$root"/examples/db/*.bvh; do
@@ -30,10 +41,11 @@ for clip in "$root"/examples/db/*.bvh; do
        /^Frame Time:/ { print; frames = 0; next }
        { print }' "$clip" >"$corpus/seed_$(basename "$clip")"
 done
+fi
 
 echo "== fuzzing $binary for ${seconds}s from $(ls "$corpus" | wc -l) seeds"
 status=0
-"$binary" "$corpus" -dict="$root/fuzz/bvh.dict" -max_total_time="$seconds" -max_len=16384 -timeout=10 \
+"$binary" "$corpus" ${dict[@]+"${dict[@]}"} -max_total_time="$seconds" -max_len="$max_len" -timeout=10 \
   -rss_limit_mb=2048 -artifact_prefix="$artifacts/" -print_final_stats=1 >"$work/log" 2>&1 || status=$?
 tail -n 20 "$work/log"
 findings=$(find "$artifacts" -type f | wc -l)

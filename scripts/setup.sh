@@ -50,11 +50,12 @@ case "$mode" in
     echo "== tests under ASan + UBSan"
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
        ctest --output-on-failure -j "$jobs" -LE slow)
-    echo "== fuzzing read_bvh with libFuzzer (bounded)"
+    echo "== fuzzing read_bvh and the audio path with libFuzzer (bounded)"
     CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCADENCE_FUZZ=ON \
       -DCADENCE_BUILD_TESTS=OFF >/dev/null
-    cmake --build build-fuzz -j "$jobs" --target fuzz_bvh
+    cmake --build build-fuzz -j "$jobs" --target fuzz_bvh fuzz_audio
     bash fuzz/run.sh build-fuzz/fuzz/fuzz_bvh "${CADENCE_FUZZ_SECONDS:-60}"
+    bash fuzz/run.sh build-fuzz/fuzz/fuzz_audio "${CADENCE_FUZZ_AUDIO_SECONDS:-45}"
     echo "== tests (release build)"
     (cd build && ctest --output-on-failure -j "$jobs")
     ;;
