@@ -1,27 +1,27 @@
 # Benchmark programs (not tests): each prints medians of repeated runs. See README "Performance".
 
-# Music analysis: the corpus scorer and the speed/memory benchmark (issue 4).
+# Music analysis: the corpus scorer and the speed/memory benchmark.
 add_executable(score_beats score_beats.cpp)
 target_link_libraries(score_beats PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(bench_audio bench_audio.cpp)
 target_link_libraries(bench_audio PRIVATE cadence::audio cadence_warnings)
 
-# Motion model: BVH read/write and forward kinematics throughput (issue 2).
+# Motion model: BVH read/write and forward kinematics throughput.
 add_executable(bench_motion bench_motion.cpp)
 target_compile_definitions(bench_motion PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_motion PRIVATE cadence::motion cadence_warnings)
 
-# Motion beats: annotate throughput, parse / FK / ST-PCA breakdown, one core and all cores (issue 3).
+# Motion beats: annotate throughput, parse / FK / ST-PCA breakdown, one core and all cores.
 add_executable(bench_annotate bench_annotate.cpp)
 target_compile_definitions(bench_annotate PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_annotate PRIVATE cadence::motion cadence_warnings)
 
-# Alignment report: metrics and page rendering on a 5-minute 120 fps dance (issue 6); the page's load
+# Alignment report: metrics and page rendering on a 5-minute 120 fps dance; the page's load
 # time in Chromium is measured by bench/report_load.sh.
 add_executable(bench_report bench_report.cpp)
 target_link_libraries(bench_report PRIVATE cadence::sync cadence_warnings)
 
-# Dance synthesis end to end: a 3-minute song against a 40-clip database, and growth (issue 5).
+# Dance synthesis end to end: a 3-minute song against a 40-clip database, and growth.
 add_executable(bench_dance bench_dance.cpp)
 target_compile_definitions(bench_dance PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_dance PRIVATE cadence::sync cadence::audio cadence::motion cadence_warnings)

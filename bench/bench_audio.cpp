@@ -2,7 +2,7 @@
 // WAV files of 1.25, 2.5, 5 and 10 minutes, then reports for each the median wall time of analyze_music
 // over repeated runs (single thread), the peak resident memory of one analysis in a fresh process, and,
 // when `aubiotrack` (Debian aubio-tools) is on the PATH, its median time on the same file.
-// Targets (issue 4): 5 minutes in <= 0.3 s with peak memory <= 50 MB; cost linear in duration.
+// Targets: 5 minutes in <= 0.3 s with peak memory <= 50 MB; cost linear in duration.
 //
 //   bench_audio [--runs N] [--keep DIR]       (internal: bench_audio --measure-memory FILE)
 #include <sys/resource.h>

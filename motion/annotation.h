@@ -27,8 +27,7 @@
 
 namespace cadence::motion {
 
-// 2: the automatic window and beat tracking (session 3), and the clips' "window_s". An index of another
-// version is not read (the CLI then annotates every clip again).
+// The index's schema version (its history: CHANGELOG.md). An index of another version is not read (the CLI then annotates every clip again).
 constexpr int kIndexSchemaVersion = 2;
 
 struct ClipAnnotation {
@@ -79,7 +78,7 @@ ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats);
 std::string clip_to_json_text(const ClipAnnotation& clip);
 
 // The content hash used by the index: "xxh3-64:" + 16 lower-case hex digits (XXH3, 64 bit, xxHash).
-// An index written with another hash (session 1 used "fnv1a64:") simply re-annotates its clips once.
+// An index entry with another hash simply re-annotates its clip once.
 std::string content_hash(const std::string& bytes);
 
 struct AnnotateOptions {

@@ -6,11 +6,13 @@
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <string>
 
 #include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "core/numerics.h"
 #include "core/units.h"
 #include "motion/rotation.h"
 
@@ -25,7 +27,7 @@ constexpr double kKeptVariance = 0.999;
 // Orthogonal-iteration steps per frame; warm-started from the previous frame's vectors.
 constexpr int kTrackingIterations = 2;
 // Detrending window for the curve's standard deviation (the hysteresis unit), in ST-PCA windows
-// (2 s at a 0.75 s window).
+// (so a slow drift does not raise the bar).
 constexpr double kDetrendWindows = 8.0 / 3.0;
 // Window used for a clip without movement (its curve has no beats anyway), seconds.
 constexpr double kStillWindowS = 0.75;
@@ -80,27 +82,6 @@ void check_motion_beat_options(const MotionBeatOptions& o) {
 
 namespace {
 
-// Gaussian smoothing with edge clamping; sigma in frames.
-VectorXd gaussian_smooth(const VectorXd& y, double sigma_frames) {
-  if (sigma_frames < 0.25 || y.size() < 3) return y;
-  const int radius = static_cast<int>(std::ceil(3.0 * sigma_frames));
-  std::vector<double> kernel(2 * radius + 1);
-  double sum = 0.0;
-  for (int k = -radius; k <= radius; ++k) {
-    kernel[k + radius] = std::exp(-0.5 * (k / sigma_frames) * (k / sigma_frames));
-    sum += kernel[k + radius];
-  }
-  for (double& w : kernel) w /= sum;
-  const int n = static_cast<int>(y.size());
-  VectorXd out(n);
-  for (int t = 0; t < n; ++t) {
-    double acc = 0.0;
-    for (int k = -radius; k <= radius; ++k) acc += kernel[k + radius] * y[std::clamp(t + k, 0, n - 1)];
-    out[t] = acc;
-  }
-  return out;
-}
-
 // y minus its centred moving average (half width in frames, the window clamped at the ends).
 VectorXd detrend(const VectorXd& y, int half) {
   const int n = static_cast<int>(y.size());
@@ -122,10 +103,7 @@ std::vector<Extremum> find_extrema(const VectorXd& y, double delta, double frame
   if (n < 3 || !(delta > 0.0)) return out;
   auto emit = [&](int f, bool peak) {
     if (f <= 0 || f >= n - 1) return;
-    const double a = y[f - 1], b = y[f], c = y[f + 1];
-    const double denom = a - 2.0 * b + c;
-    double offset = 0.0;
-    if (std::abs(denom) > 0.0) offset = std::clamp(0.5 * (a - c) / denom, -0.5, 0.5);
+    const double offset = parabolic_peak_offset(y[f - 1], y[f], y[f + 1]);
     out.push_back({f, frames_to_seconds(f + offset, frame_time_s), peak});
   };
   int imax = 0, imin = 0, dir = 0;  // dir: +1 looking for a peak, -1 for a nadir, 0 not yet known
@@ -370,13 +348,13 @@ struct PeriodSums {
 // nearest kVelocityLagS (so 30, 60 and 120 fps takes of one motion are measured alike, and mocap
 // jitter at 120 fps does not shorten the window). Local: T(t) over the frames t +- T (a span of
 // kLocalSpanWindows windows), in two passes from the clip's T. A whole-clip T is dominated by the
-// slowest changes of a long take (a 37 s salsa: 2.2 s, its 5 s pieces 1.3-1.8 s), which a
-// synthesized dance made of its pieces does not have; the local T describes each piece alike. T
+// slowest changes of a long take, which a synthesized dance made of its pieces does not have; the
+// local T describes each piece alike. T
 // scales with the motion's speed, and so do the smoothing and the detrending (fractions of the
 // window): the detector is speed-equivariant by construction. Clamped to two beat periods at the ends
 // of the tempo range (0.4-4 s at 30-300 BPM): a slow, large sway of the whole body would otherwise set
 // a window of many seconds, in which the faster beat of the legs is lost (test_motion_beats.cpp,
-// component choice: 11 s unclamped). Returns the half-widths in frames (real: the window's edge
+// component choice). Returns the half-widths in frames (real: the window's edge
 // frames are weighted by the fraction), changing by at most one frame per frame, so the sliding
 // window's ends never move backwards.
 std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame_time_s, const MotionBeatOptions& o) {
@@ -444,7 +422,9 @@ ComponentResult analyse_curve(const VectorXd& raw_curve, double frame_time_s, do
                               const MotionBeatOptions& o, double scale, bool minima_only) {
   ComponentResult result;
   result.curve = raw_curve;
-  const VectorXd smooth = gaussian_smooth(raw_curve, seconds_to_frames(smoothing_s, frame_time_s));
+  const std::vector<double> smoothed = gaussian_smooth(std::span<const double>(raw_curve.data(), static_cast<std::size_t>(raw_curve.size())),
+                                                       seconds_to_frames(smoothing_s, frame_time_s));
+  const VectorXd smooth = Eigen::Map<const VectorXd>(smoothed.data(), raw_curve.size());
   const int half = std::max(1, static_cast<int>(std::lround(seconds_to_frames(detrend_s / 2.0, frame_time_s))));
   const VectorXd flat = detrend(smooth, half);
   const double sigma = std::sqrt(flat.squaredNorm() / static_cast<double>(flat.size()));
@@ -549,29 +529,23 @@ std::vector<int> track_beats(const std::vector<double>& t, const std::vector<dou
     const int prev = i > 0 ? best_before[static_cast<std::size_t>(i - 1)] : -1;
     best_before[static_cast<std::size_t>(i)] = prev >= 0 && score[static_cast<std::size_t>(prev)] >= best ? prev : i;
   }
-  std::vector<int> chain;
-  if (n == 0) return chain;
-  for (int i = best_before[static_cast<std::size_t>(n - 1)]; i >= 0; i = from[static_cast<std::size_t>(i)]) chain.push_back(i);
-  std::reverse(chain.begin(), chain.end());
-  return chain;
+  if (n == 0) return {};
+  return backtrack(from, best_before[static_cast<std::size_t>(n - 1)]);
 }
 
-BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double min_tempo_bpm,
-                          double max_tempo_bpm, double span_begin_s, double span_end_s) {
-  BeatGrid grid;
+namespace {
+
+// Kim et al.: the most frequent beat interval. A kernel density over the log intervals (between beats
+// `lag` apart, divided by lag) in [min_period, max_period], evaluated at each interval; the mode is then
+// refined by the mean of the intervals near it. 0 when no interval is in range.
+double histogram_period_s(const std::vector<double>& t, int lag, double min_period, double max_period) {
   const int n = static_cast<int>(t.size());
-  if (n < 2) return grid;
-  const double min_period = bpm_to_period_s(max_tempo_bpm), max_period = bpm_to_period_s(min_tempo_bpm);
-  const int lag = (alternating && n >= 3) ? 2 : 1;
   std::vector<double> log_intervals;
   for (int i = 0; i + lag < n; ++i) {
     const double d = (t[i + lag] - t[i]) / lag;
     if (d >= min_period && d <= max_period) log_intervals.push_back(std::log(d));
   }
-  if (log_intervals.empty()) return grid;
-
-  // Kim et al.: the most frequent interval. A kernel density over log intervals, evaluated at each
-  // interval; the mode is then refined by the mean of the intervals near it.
+  if (log_intervals.empty()) return 0.0;
   double best_density = -1.0, mode = log_intervals.front();
   for (double c : log_intervals) {
     double density = 0.0;
@@ -591,28 +565,37 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
       sum += std::exp(d);
       ++count;
     }
-  const double histogram_period = sum / count;
-  double period = histogram_period;
+  return sum / count;
+}
 
-  // Phase: the beat whose grid holds the most other beats (ties: the smallest total residual).
-  auto residual = [&](double time, double phase, double tb) {
-    const double k = std::round((time - phase) / tb);
-    return time - phase - k * tb;
-  };
+// Signed distance of `time` from the nearest point of the grid phase + k * period.
+double grid_residual(double time, double phase, double period) {
+  const double k = std::round((time - phase) / period);
+  return time - phase - k * period;
+}
+
+// The grid's phase: the beat whose grid holds the most other beats (ties: the smallest total residual).
+double grid_phase_s(const std::vector<double>& t, double period) {
   double phase = t.front(), best_score = -1.0;
-  for (int i = 0; i < n; ++i) {
+  for (double candidate : t) {
     double score = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double r = std::abs(residual(t[j], t[i], period)) / (kGridTolerance * period);
+    for (double time : t) {
+      const double r = std::abs(grid_residual(time, candidate, period)) / (kGridTolerance * period);
       if (r <= 1.0) score += 2.0 - r;
     }
     if (score > best_score) {
       best_score = score;
-      phase = t[i];
+      phase = candidate;
     }
   }
-  // Least-squares fit t = phase + k * TB on the inliers, a few rounds.
-  std::vector<double> ks(n), rs(n);
+  return phase;
+}
+
+// Least-squares fit t = phase + k * TB on the inliers, a few rounds from (period, phase). The fit refines
+// TB but may not leave the histogram's neighbourhood (that would be another tempo, which the histogram
+// did not pick).
+void fit_grid(const std::vector<double>& t, double histogram_period, double& period, double& phase) {
+  const int n = static_cast<int>(t.size());
   for (int round = 0; round < 4; ++round) {
     double sk = 0, st = 0, skk = 0, skt = 0;
     int m = 0;
@@ -631,23 +614,24 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
     const double denom = m * skk - sk * sk;
     if (m >= 2 && denom > 0.0) {
       const double fitted = (m * skt - sk * st) / denom;
-      // The fit refines TB; it must not leave the histogram's neighbourhood (that would be another
-      // tempo, which the histogram did not pick).
       if (fitted > 0.8 * histogram_period && fitted < 1.25 * histogram_period) period = fitted;
       phase = (st - period * sk) / m;
     } else {
       phase = st / m - period * sk / m;
     }
   }
-  grid.period_s = period;
-  grid.phase_s = phase;
+}
 
-  // Inliers: within tolerance, at most one beat per grid point (the closest).
-  std::vector<int> best_at;  // per grid index, offset by the first index
+// Fills grid.inliers (within tolerance, at most one beat per grid point: the closest) and
+// grid.confidence (F-measure of beats against grid points, times the timing factor; see the header).
+void score_grid(const std::vector<double>& t, double span_begin_s, double span_end_s, BeatGrid& grid) {
+  const int n = static_cast<int>(t.size());
+  const double period = grid.period_s, phase = grid.phase_s;
+  std::vector<double> rs(n);
   const double k0 = std::round((t.front() - phase) / period);
   const double k1 = std::round((t.back() - phase) / period);
   const int span = static_cast<int>(k1 - k0) + 1;
-  best_at.assign(std::max(span, 1), -1);
+  std::vector<int> best_at(std::max(span, 1), -1);  // per grid index, offset by the first index
   for (int i = 0; i < n; ++i) {
     const double k = std::round((t[i] - phase) / period);
     rs[i] = t[i] - phase - k * period;
@@ -662,7 +646,7 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
       abs_residual += std::abs(rs[best_at[slot]]);
     }
   const int matched = static_cast<int>(grid.inliers.size());
-  if (matched == 0) return grid;
+  if (matched == 0) return;
   const double precision = static_cast<double>(matched) / n;
   // Recall over the whole span asked for (the clip), so a few regular beats in a long clip score low.
   int grid_points = span;
@@ -674,6 +658,25 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
   const double f_measure = 2.0 * precision * recall / (precision + recall);
   const double timing = 1.0 - (abs_residual / matched) / (kGridTolerance * period);
   grid.confidence = std::clamp(f_measure * timing, 0.0, 1.0);
+}
+
+}  // namespace
+
+BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double min_tempo_bpm,
+                          double max_tempo_bpm, double span_begin_s, double span_end_s) {
+  BeatGrid grid;
+  const int n = static_cast<int>(t.size());
+  if (n < 2) return grid;
+  const int lag = (alternating && n >= 3) ? 2 : 1;
+  const double histogram_period =
+      histogram_period_s(t, lag, bpm_to_period_s(max_tempo_bpm), bpm_to_period_s(min_tempo_bpm));
+  if (histogram_period == 0.0) return grid;
+  double period = histogram_period;
+  double phase = grid_phase_s(t, period);
+  fit_grid(t, histogram_period, period, phase);
+  grid.period_s = period;
+  grid.phase_s = phase;
+  score_grid(t, span_begin_s, span_end_s, grid);
   return grid;
 }
 
@@ -713,100 +716,109 @@ MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& o
   return detect_motion_beats_from_points(motion_beat_points(motion), motion.frame_time_s, options);
 }
 
-MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double frame_time_s,
-                                            const MotionBeatOptions& o) {
-  check_motion_beat_options(o);
-  if (!(frame_time_s > 0.0) || !std::isfinite(frame_time_s))
-    throw ParameterError("motion beats: frame_time_s=" + std::to_string(frame_time_s) + " must be > 0");
-  if (!points.allFinite()) throw ParameterError("motion beats: the point positions contain NaN or Inf");
+namespace {
 
-  MotionBeats beats;
-  beats.method = o.method;
-  const int n = static_cast<int>(points.rows());
-  const int dims = static_cast<int>(points.cols());
-  const double duration_s = clip_duration_s(n, frame_time_s);
-  beats.curve = VectorXd::Zero(n);
+// The clip's principal subspace: the mean-removed points projected on the directions holding
+// kKeptVariance of the variance (at least k of them). The D x D covariance, its eigen-decomposition and
+// the projection run in single precision (the mean is removed first, so float keeps ~7 significant
+// digits of the motion itself; the basis only has to span the motion, and the per-frame tracking runs
+// in double on its output). Returns frames x r.
+Eigen::MatrixXf reduced_coordinates(const Eigen::MatrixXf& centred_f, int k) {
+  const int n = static_cast<int>(centred_f.rows());
+  const int dims = static_cast<int>(centred_f.cols());
+  Eigen::MatrixXf cov = Eigen::MatrixXf::Zero(dims, dims);
+  cov.selfadjointView<Eigen::Lower>().rankUpdate(centred_f.transpose(), 1.0f / static_cast<float>(n));
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> es(cov);
+  const VectorXd eig = es.eigenvalues().cast<double>();  // ascending
+  const double total = std::max(eig.sum(), 0.0);
+  int r = 0;
+  double kept = 0.0;
+  while (r < dims && (kept < kKeptVariance * total || r < k)) kept += std::max(eig[dims - 1 - r++], 0.0);
+  Eigen::MatrixXf basis(dims, r);
+  for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
+  return centred_f * basis;
+}
 
+// The ST-PCA window per frame, as half-widths in frames: fixed (window_s > 0) or the local mean period
+// (automatic_half_widths). window_s is set to the window used (automatic: twice the median half-width).
+std::vector<double> window_half_widths(const Eigen::MatrixXf& z, double frame_time_s, const MotionBeatOptions& o,
+                                       double& window_s) {
+  const int n = static_cast<int>(z.rows());
+  window_s = o.window_s;
+  if (window_s > 0.0)
+    return std::vector<double>(static_cast<std::size_t>(n),
+                               std::clamp(seconds_to_frames(window_s / 2.0, frame_time_s), 1.0, static_cast<double>(n)));
+  std::vector<double> halves = automatic_half_widths(z, frame_time_s, o);
+  std::vector<double> sorted = halves;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  window_s = 2.0 * frames_to_seconds(sorted[static_cast<std::size_t>(n / 2)], frame_time_s);
+  return halves;
+}
+
+// The PC curves of the clip (columns PC1..k): ST-PCA's connected curves or, for global_pca, the
+// coordinates on the global principal directions. Sets the reported window for stpca.
+MatrixXd principal_curves(const Eigen::MatrixXf& centred_f, double frame_time_s, const MotionBeatOptions& o, int k,
+                          MotionBeats& beats, double& window_s) {
+  const int n = static_cast<int>(centred_f.rows());
+  const Eigen::MatrixXf z = reduced_coordinates(centred_f, k);  // frames x r
+  const int r = static_cast<int>(z.cols());
+  const std::vector<double> halves = window_half_widths(z, frame_time_s, o, window_s);
+  if (o.method == BeatMethod::global_pca) return z.leftCols(k).cast<double>();
+  beats.window_s = window_s;
+  beats.frame_windows_s.resize(n);
+  for (int t = 0; t < n; ++t)
+    beats.frame_windows_s[t] = 2.0 * frames_to_seconds(halves[static_cast<std::size_t>(t)], frame_time_s);
+  MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
+  zt.topRows(r) = z.transpose().cast<double>();
+  return stpca_curves(zt, r, k, halves);
+}
+
+// Component choice among the curves (see the header): PC1 unless a higher PC's confidence is higher by
+// component_margin, or the forced component. Sets beats.component.
+ComponentResult choose_component(const MatrixXd& curves, double frame_time_s, double window_s,
+                                 const MotionBeatOptions& o, double scale, MotionBeats& beats) {
+  const int k = static_cast<int>(curves.cols());
+  const int first = o.component > 0 ? std::min(o.component, k) - 1 : 0;
+  const int last = o.component > 0 ? first : k - 1;
   ComponentResult chosen;
-  if (n >= 3 && dims > 0) {
-    const Eigen::RowVectorXd mean = points.colwise().mean();
-    // Mean-removed points in single precision (see the reduced basis below); no double copy.
-    const Eigen::MatrixXf centred_f = (points.rowwise() - mean).cast<float>();
-    // The clip's size, for the still-clip threshold only: from the double points in storage order
-    // (vectorized), not the float copy.
-    const double scale = std::sqrt((points.rowwise() - mean).squaredNorm() / n) + std::sqrt(mean.squaredNorm());
-
-    if (o.method == BeatMethod::velocity) {
-      chosen = analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS,
-                             kDetrendWindows * kStillWindowS, o, scale, /*minima_only=*/true);
-    } else {
-      // Reduced basis: the clip's principal directions holding kKeptVariance of its variance. The
-      // D x D covariance, its eigen-decomposition and the projection run in single precision (the
-      // clip's mean is removed first, so float keeps ~7 significant digits of the motion itself; the
-      // basis only has to span the motion, and the per-frame tracking runs in double on its output).
-      Eigen::MatrixXf cov = Eigen::MatrixXf::Zero(dims, dims);
-      cov.selfadjointView<Eigen::Lower>().rankUpdate(centred_f.transpose(), 1.0f / static_cast<float>(n));
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> es(cov);
-      const VectorXd eig = es.eigenvalues().cast<double>();  // ascending
-      const double total = std::max(eig.sum(), 0.0);
-      const int k_max = o.component > 0 ? o.component : o.max_component;
-      const int k = std::min(k_max, dims);
-      int r = 0;
-      double kept = 0.0;
-      while (r < dims && (kept < kKeptVariance * total || r < k)) kept += std::max(eig[dims - 1 - r++], 0.0);
-      Eigen::MatrixXf basis(dims, r);
-      for (int j = 0; j < r; ++j) basis.col(j) = es.eigenvectors().col(dims - 1 - j);
-      const Eigen::MatrixXf z = centred_f * basis;  // frames x r
-      // The window: fixed (window_s), or per frame the local mean period (automatic_half_widths);
-      // its median sets the smoothing and the detrending and is reported.
-      std::vector<double> halves;
-      double window_s = o.window_s;
-      if (window_s > 0.0) {
-        halves.assign(static_cast<std::size_t>(n),
-                      std::clamp(seconds_to_frames(window_s / 2.0, frame_time_s), 1.0, static_cast<double>(n)));
-      } else {
-        halves = automatic_half_widths(z, frame_time_s, o);
-        std::vector<double> sorted = halves;
-        std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-        window_s = 2.0 * frames_to_seconds(sorted[static_cast<std::size_t>(n / 2)], frame_time_s);
-      }
-      MatrixXd curves;
-      if (o.method == BeatMethod::global_pca) {
-        curves = z.leftCols(k).cast<double>();
-      } else {
-        beats.window_s = window_s;
-        beats.frame_windows_s.resize(n);
-        for (int t = 0; t < n; ++t)
-          beats.frame_windows_s[t] = 2.0 * frames_to_seconds(halves[static_cast<std::size_t>(t)], frame_time_s);
-        MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
-        zt.topRows(r) = z.transpose().cast<double>();
-        curves = stpca_curves(zt, r, k, halves);
-      }
-      const int first = o.component > 0 ? std::min(o.component, k) - 1 : 0;
-      const int last = o.component > 0 ? first : k - 1;
-      for (int j = first; j <= last; ++j) {
-        ComponentResult candidate = analyse_curve(curves.col(j), frame_time_s, o.smoothing * window_s,
-                                                  kDetrendWindows * window_s, o, scale, false);
-        if (j == first || candidate.grid.confidence > chosen.grid.confidence + o.component_margin) {
-          chosen = std::move(candidate);
-          beats.component = j + 1;
-        }
-      }
+  for (int j = first; j <= last; ++j) {
+    ComponentResult candidate = analyse_curve(curves.col(j), frame_time_s, o.smoothing * window_s,
+                                              kDetrendWindows * window_s, o, scale, false);
+    if (j == first || candidate.grid.confidence > chosen.grid.confidence + o.component_margin) {
+      chosen = std::move(candidate);
+      beats.component = j + 1;
     }
   }
-  if (chosen.curve.size() == n) beats.curve = chosen.curve;
-  for (const Extremum& e : chosen.extrema) beats.coarse_beat_frames.push_back(e.frame);
-  if (chosen.grid.period_s > 0.0) {
-    beats.beat_period_s = chosen.grid.period_s;
-    beats.tempo_bpm = period_s_to_bpm(chosen.grid.period_s);
-    beats.confidence = chosen.grid.confidence;
-  }
+  return chosen;
+}
 
-  // Sections of about section_s seconds, each regularized on its own.
+// Stages 1-3 for one method: the curve of the chosen component, its coarse beats and its whole-clip grid.
+ComponentResult coarse_beats(const PointMatrix& points, double frame_time_s, const MotionBeatOptions& o,
+                             MotionBeats& beats) {
+  const int n = static_cast<int>(points.rows());
+  const int dims = static_cast<int>(points.cols());
+  const Eigen::RowVectorXd mean = points.colwise().mean();
+  // Mean-removed points in single precision (see reduced_coordinates); no double copy.
+  const Eigen::MatrixXf centred_f = (points.rowwise() - mean).cast<float>();
+  // The clip's size, for the still-clip threshold only: from the double points in storage order
+  // (vectorized), not the float copy.
+  const double scale = std::sqrt((points.rowwise() - mean).squaredNorm() / n) + std::sqrt(mean.squaredNorm());
+  if (o.method == BeatMethod::velocity)
+    return analyse_curve(mean_speed(points, frame_time_s), frame_time_s, kVelocitySmoothingS,
+                         kDetrendWindows * kStillWindowS, o, scale, /*minima_only=*/true);
+  const int k = std::min(o.component > 0 ? o.component : o.max_component, dims);
+  double window_s = 0.0;
+  const MatrixXd curves = principal_curves(centred_f, frame_time_s, o, k, beats, window_s);
+  return choose_component(curves, frame_time_s, window_s, o, scale, beats);
+}
+
+// Section tempi: equal sections of about section_s, each regularized on its own (one section: the
+// clip's grid). Fills beats.sections; returns TB at each extremum (its section's, else the clip's).
+std::vector<double> section_periods(const std::vector<Extremum>& extrema, double duration_s,
+                                    const MotionBeatOptions& o, MotionBeats& beats) {
   const int section_count = std::max(1, static_cast<int>(std::lround(duration_s / o.section_s)));
   const double section_length_s = duration_s / section_count;
-  std::vector<double> extremum_times, period_at(chosen.extrema.size(), beats.beat_period_s);
-  for (const Extremum& e : chosen.extrema) extremum_times.push_back(e.time_s);
+  std::vector<double> period_at(extrema.size(), beats.beat_period_s);
   for (int s = 0; s < section_count; ++s) {
     TempoSection section;
     section.start_s = s * section_length_s;
@@ -817,8 +829,8 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
     } else {
       std::vector<double> times;
       std::vector<int> index;
-      for (int i = 0; i < static_cast<int>(chosen.extrema.size()); ++i) {
-        const double time = chosen.extrema[i].time_s;
+      for (int i = 0; i < static_cast<int>(extrema.size()); ++i) {
+        const double time = extrema[i].time_s;
         if (time >= section.start_s && (time < section.end_s || s + 1 == section_count)) {
           times.push_back(time);
           index.push_back(i);
@@ -834,21 +846,66 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double fr
     }
     beats.sections.push_back(section);
   }
-  const std::vector<int> accepted =
-      beats.beat_period_s > 0.0 ? track_beats(extremum_times, period_at) : std::vector<int>{};
-  for (int i : accepted) {
-    beats.beat_frames.push_back(chosen.extrema[i].frame);
-    beats.beat_times_s.push_back(chosen.extrema[i].time_s);
-  }
+  return period_at;
+}
 
-  if (beats.beat_frames.size() >= 2) {
-    const VectorXd energy = kinetic_energy(points, frame_time_s);
-    for (std::size_t i = 0; i + 1 < beats.beat_frames.size(); ++i) {
-      const int a = beats.beat_frames[i], b = beats.beat_frames[i + 1];
-      beats.energy_per_beat.push_back(energy.segment(a, b - a).mean());
-    }
+// Mean kinetic energy of the points between consecutive beats (beat_frames increasing).
+std::vector<double> energy_between_beats(const PointMatrix& points, double frame_time_s,
+                                         const std::vector<int>& beat_frames) {
+  std::vector<double> out;
+  if (beat_frames.size() < 2) return out;
+  const VectorXd energy = kinetic_energy(points, frame_time_s);
+  for (std::size_t i = 0; i + 1 < beat_frames.size(); ++i) {
+    const int a = beat_frames[i], b = beat_frames[i + 1];
+    out.push_back(energy.segment(a, b - a).mean());
   }
+  return out;
+}
+
+}  // namespace
+
+MotionBeats detect_motion_beats_from_points(const PointMatrix& points, double frame_time_s,
+                                            const MotionBeatOptions& o) {
+  check_motion_beat_options(o);
+  if (!(frame_time_s > 0.0) || !std::isfinite(frame_time_s))
+    throw ParameterError("motion beats: frame_time_s=" + std::to_string(frame_time_s) + " must be > 0");
+  if (!points.allFinite()) throw ParameterError("motion beats: the point positions contain NaN or Inf");
+
+  MotionBeats beats;
+  beats.method = o.method;
+  const int n = static_cast<int>(points.rows());
+  beats.curve = VectorXd::Zero(n);
+  const ComponentResult chosen =
+      n >= 3 && points.cols() > 0 ? coarse_beats(points, frame_time_s, o, beats) : ComponentResult{};
+  if (chosen.curve.size() == n) beats.curve = chosen.curve;
+  for (const Extremum& e : chosen.extrema) beats.coarse_beat_frames.push_back(e.frame);
+  if (chosen.grid.period_s > 0.0) {
+    beats.beat_period_s = chosen.grid.period_s;
+    beats.tempo_bpm = period_s_to_bpm(chosen.grid.period_s);
+    beats.confidence = chosen.grid.confidence;
+  }
+  const std::vector<double> period_at = section_periods(chosen.extrema, clip_duration_s(n, frame_time_s), o, beats);
+  std::vector<double> extremum_times;
+  for (const Extremum& e : chosen.extrema) extremum_times.push_back(e.time_s);
+  if (beats.beat_period_s > 0.0)
+    for (int i : track_beats(extremum_times, period_at)) {
+      beats.beat_frames.push_back(chosen.extrema[i].frame);
+      beats.beat_times_s.push_back(chosen.extrema[i].time_s);
+    }
+  beats.energy_per_beat = energy_between_beats(points, frame_time_s, beats.beat_frames);
   return beats;
+}
+
+std::vector<double> planning_beats(const MotionBeats& beats, double frame_time_s) {
+  std::vector<double> times;
+  for (int f : beats.coarse_beat_frames) {
+    double t = frames_to_seconds(f, frame_time_s);
+    for (double refined : beats.beat_times_s)
+      if (std::abs(refined - t) <= frame_time_s) t = refined;
+    if (times.empty() || t > times.back() + 1e-9) times.push_back(t);
+  }
+  if (times.size() < beats.beat_times_s.size()) return beats.beat_times_s;
+  return times;
 }
 
 }  // namespace cadence::motion

@@ -7,9 +7,8 @@
 //  1. Joint positions by forward kinematics relative to the root joint (root translation removed), as
 //     the paper's stage (1). Departure (detect_motion_beats on a Motion): the root's heading about the
 //     up axis is removed too (motion_beat_points), so a dancer's spins and turns are not movement
-//     variance; this is the body rotation that hides the beat in the paper's Charleston 93_06. Measured
-//     on the dance clips when it was introduced: beats stable under retiming 0.78 with, 0.72 without. The points entry
-//     detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
+//     variance; this is the body rotation that hides the beat in the paper's Charleston 93_06. The points
+//     entry detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
 //  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
 //     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
 //     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, in seconds (so 30, 60 and
@@ -20,22 +19,21 @@
 //     clamped to 0.4-4 s; its median is reported as `window_s` and sets the smoothing and detrending
 //     below. Why: every fixed window is wrong for some speed. A window shorter than about one beat sees
 //     a piece of a limb's loop, not a back-and-forth, so its PC1 turns with the path and the curve loses
-//     the extrema (a walk slowed to 0.8x lost every beat at 0.5 s), and on dances the coarse beats, and
-//     so the tempo, move with the window (0.5 / 0.75 / 1 s: octave jumps). A window in the motion's own
-//     time unit makes the detector speed-equivariant by construction (a clip played at 0.8x gets a
-//     window 1.25x longer; dances within 5 % at 0.8x and 1.25x: 9 of 9, was 2 of 9 at a fixed 0.75 s),
-//     and local, so a dance synthesized from pieces of a long take gets the windows of those pieces (a
-//     whole-take T is set by its slowest changes: 2.2 s on a 37 s salsa whose 5 s pieces have 1.3-1.8 s).
+//     the extrema, and on dances the coarse beats, and so the tempo, move with the window (octave jumps).
+//     A window in the motion's own time unit makes the detector speed-equivariant by construction (a
+//     clip played at 0.8x gets a window 1.25x longer), and local, so a dance synthesized from pieces of a
+//     long take gets the windows of those pieces (a whole-take T is set by the take's slowest changes).
+//     Measured effects of these choices: docs/motion-beats.md.
 //     `window_s` > 0 fixes the window (the paper: 0.5 s). The connected curve is the
 //     limit of the paper's reverse-and-shift joining for a window that advances one frame: its
 //     increment between frames t-1 and t is the displacement of the points projected on the local PC,
 //     y(t) = y(t-1) + (x(t) - x(t-1)) . (v(t-1) + v(t)) / 2, with v(t) reversed when v(t) . v(t-1) < 0.
 //     There are no window boundaries, so joining cannot create extrema (a literal implementation puts
-//     ~80 % of the beats within 10 % of a boundary and fakes 60 / window BPM). For a window covering
+//     most beats near a boundary and fakes a tempo of 60 / window BPM). For a window covering
 //     the whole clip this is exactly global PCA. The local PCs are tracked by orthogonal iteration
 //     warm-started from the previous frame (two steps per frame) on a running covariance; the PCA runs in
 //     the subspace of the clip's global principal directions holding 99.9 % of the variance (exact up to
-//     that remainder; 10-28 dimensions instead of 66-159 on the shared clips). That basis (covariance,
+//     that remainder; far fewer dimensions than the points have). That basis (covariance,
 //     eigen-decomposition, projection) is computed in single precision after removing the clip's mean;
 //     the tracking runs in double.
 //  3. Coarse beats: the peaks and nadirs of the connected curve (lightly smoothed: a Gaussian of
@@ -52,9 +50,8 @@
 //     idealized grid points, so a synthesizer that warps them onto music beats moves real accents),
 //     chosen by beat tracking (track_beats: the chain of coarse beats whose intervals stay closest to
 //     multiples of TB, restarting after gaps) rather than as the inliers of one rigid grid: a dance's
-//     phase drifts against a grid over a 15 s section, and the inliers of the grid changed with any
-//     small change of TB (beats re-found after retiming onto a grid: 0.83 tracked, 0.70 grid inliers,
-//     same windows).
+//     phase drifts against a grid over a 15 s section, and the inliers of one grid change with any
+//     small change of TB.
 //
 // Beyond the paper:
 //  - Component choice: the paper's Charleston failure (body rotation in PC1, the beat in PC2). PC1..PC3
@@ -166,6 +163,13 @@ MotionBeats detect_motion_beats_from_points(const PointMatrix& relative_points, 
 // at beat i (> 0; the section's). Returns indices into t, increasing. Throws ParameterError when the
 // sizes differ.
 std::vector<int> track_beats(const std::vector<double>& t, const std::vector<double>& period_s);
+
+// The motion beats a synthesizer plans with: every extremum the detector found (coarse_beat_frames,
+// the motion's real accents, not only those that follow its tempo), at the sub-frame time of beat_times_s
+// where the two agree within a frame; beat_times_s itself when that list would be shorter. Denser than
+// beat_times_s on irregular dances, which gives a planner more ways to meet a speed bound. Seconds from
+// frame 0, increasing.
+std::vector<double> planning_beats(const MotionBeats& beats, double frame_time_s);
 
 // Kim et al. regularization on beat times (seconds, increasing). `alternating`: the beats alternate
 // peak/nadir, so intervals are taken between every other beat and halved. Fewer than 2 beats, or no

@@ -43,7 +43,7 @@ DetectorCheck detect_and_compare(const motion::Motion& output, const std::vector
   if (method == motion::BeatMethod::velocity) {
     for (int f : beats.coarse_beat_frames) check.motion_beats_s.push_back(frames_to_seconds(f, output.frame_time_s));
   } else {
-    check.motion_beats_s = planning_beats(beats, output.frame_time_s);
+    check.motion_beats_s = motion::planning_beats(beats, output.frame_time_s);
     check.grid_share = share_matched(music, beats.beat_times_s, options.tolerance_s);
     check.tempo_bpm = beats.tempo_bpm;
   }

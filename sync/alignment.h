@@ -3,7 +3,7 @@
 //
 // Motion beats are re-detected in the output with two detectors (motion/motion_beats.h):
 //  - ST-PCA (centred sliding window, free of window-boundary artifacts): every extremum of the connected
-//    PC curve (the paper's beats before regularization; sync/dance.h planning_beats, the same beats the
+//    PC curve (the paper's beats before regularization; motion::planning_beats, the same beats the
 //    planner warps). The share for the grid-regularized beats alone (beat_times_s, which may settle on
 //    half the music's tempo) is reported too, as grid_share;
 //  - kinetic-velocity minima (the AIST++ motion beat, Li et al. 2021): every local minimum of the mean

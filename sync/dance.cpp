@@ -259,8 +259,7 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   // Blend window of the junction at the start of segment i (0 for the first segment and past the last).
   // The blend begins at the junction beat and runs over the window after it: the beat itself, and the
   // approach to it, are the outgoing segment's own, so its accent is kept (a window centred on the beat
-  // mixed two movements there, and the beat at a junction was the one a re-detection missed: 0 of 18
-  // on the bundled demo).
+  // mixes two movements there; docs/dance-synthesis.md).
   std::vector<double> window(count + 1, 0.0);
   for (std::size_t k = 1; k < count; ++k) window[k] = blend_windows_s[k - 1];
 
@@ -479,24 +478,12 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
 
 namespace cadence::sync {
 
-std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s) {
-  std::vector<double> times;
-  for (int f : beats.coarse_beat_frames) {
-    double t = frames_to_seconds(f, frame_time_s);
-    for (double refined : beats.beat_times_s)
-      if (std::abs(refined - t) <= frame_time_s) t = refined;
-    if (times.empty() || t > times.back() + 1e-9) times.push_back(t);
-  }
-  if (times.size() < beats.beat_times_s.size()) return beats.beat_times_s;
-  return times;
-}
-
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
                                 const motion::Skeleton* skeleton) {
   // Decide usability from the index (names) before reading any file.
   std::vector<std::vector<double>> beats(index.clips.size());
   for (std::size_t i = 0; i < index.clips.size(); ++i)
-    if (index.clips[i].error.empty()) beats[i] = planning_beats(index.clips[i].beats, index.clips[i].frame_time_s);
+    if (index.clips[i].error.empty()) beats[i] = motion::planning_beats(index.clips[i].beats, index.clips[i].frame_time_s);
   std::string reference_key;
   std::string reference = "the --skeleton file";
   std::string choice;

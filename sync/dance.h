@@ -7,8 +7,7 @@
 // extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
 // and mixed with it over a window that begins at the junction beat (junction_blend_windows_s): the beat
 // and the approach to it are segment i - 1's own, so its accent survives (a window centred on the beat
-// mixed two movements there: on the bundled demo 0 of 18 junction beats were re-detected, against 20 of
-// 22 others). Planted feet are pinned during the mix (blend.h). The output frame rate is the first
+// mixes two movements there; measured in docs/dance-synthesis.md). Planted feet are pinned during the mix (blend.h). The output frame rate is the first
 // usable clip's, or `frame_time_s`.
 //
 // Junction bound: after rendering, each junction's peak joint acceleration (max over points within
@@ -55,12 +54,6 @@ struct ClipDatabase {
 // (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
 // met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
-
-// The motion beats the planner uses for a clip: every extremum the detector found (coarse_beat_frames,
-// the motion's real accents, not only those on its regular grid), at the sub-frame time of beat_times_s
-// where the two agree within a frame. Denser than beat_times_s on irregular dances, which gives the
-// planner more ways to meet the speed bound.
-std::vector<double> planning_beats(const motion::MotionBeats& beats, double frame_time_s);
 
 // The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
 // (its set of joint names, as clips are matched) whose usable clips - index entries without error, with at least 2

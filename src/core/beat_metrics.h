@@ -10,8 +10,7 @@
 //   beat_alignment_score(over, to, sigma)    mean over the beats of `over` of exp(-d² / (2 σ²)), d the
 //                                            distance to the nearest beat of `to` (Li et al. 2021, AIST++
 //                                            "BeatAlign"; σ in seconds). 0 when either list is empty.
-//   percentile(values, p)                    linear-interpolated percentile, p in [0, 100] (numpy default);
-//                                            NaN for an empty input
+// percentile (used by several of these callers) is in core/numerics.h.
 #pragma once
 
 #include <algorithm>
@@ -19,6 +18,8 @@
 #include <cstddef>
 #include <limits>
 #include <vector>
+
+#include "core/numerics.h"
 
 namespace cadence {
 
@@ -103,16 +104,6 @@ inline double beat_alignment_score(const std::vector<double>& over_s, const std:
     sum += std::exp(-d * d / (2.0 * sigma_s * sigma_s));
   }
   return sum / static_cast<double>(over_s.size());
-}
-
-inline double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double pos = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  const double frac = pos - static_cast<double>(lo);
-  return values[lo] + frac * (values[hi] - values[lo]);
 }
 
 }  // namespace cadence

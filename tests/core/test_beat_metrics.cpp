@@ -56,10 +56,3 @@ TEST_CASE("beat alignment score is 1 on exact alignment and falls as a Gaussian"
   // Direction matters: over a dense list against a sparse one, most beats are far.
   CHECK(beat_alignment_score({1.0, 1.5, 2.0}, {1.0, 2.0}, sigma) < beat_alignment_score({1.0, 2.0}, {1.0, 1.5, 2.0}, sigma));
 }
-
-TEST_CASE("percentile interpolates like numpy", "[core][metrics]") {
-  CHECK(percentile({1.0, 2.0, 3.0, 4.0}, 50.0) == Approx(2.5));
-  CHECK(percentile({4.0, 1.0, 3.0, 2.0}, 95.0) == Approx(3.85));
-  CHECK(percentile({7.0}, 99.0) == 7.0);
-  CHECK(std::isnan(percentile({}, 50.0)));
-}

@@ -189,8 +189,7 @@ TEST_CASE("speed equivariance: 0.8x and 1.25x scale the tempo alike", "[motion][
   }
   WARN("speed equivariance (tempo ratio / speed factor):" << table.str() << "\n  dance clips within 5 %: "
                                                          << dances_within << " of " << kDances.size());
-  // Target: all of them. With the automatic window (the motion's local mean period) all 9; the fixed
-  // 0.75 s window of session 2 gave 2 of 9 (octave jumps between accent levels).
+  // Target: all of them (a fixed window jumps between accent levels; docs/motion-beats.md).
   CHECK(dances_within == static_cast<int>(kDances.size()));
 }
 

@@ -111,7 +111,7 @@ TEST_CASE("the written dance passes the alignment check and has smooth junctions
   // the written BVH.
   std::vector<ClipInput> clips = synthetic_inputs();
   for (ClipInput& in : clips) {
-    in.beat_times_s = planning_beats(motion::detect_motion_beats(in.motion), in.motion.frame_time_s);
+    in.beat_times_s = motion::planning_beats(motion::detect_motion_beats(in.motion), in.motion.frame_time_s);
     REQUIRE(in.beat_times_s.size() >= 10);
   }
   const MusicBeats music = synthetic_music(0.52, 36);

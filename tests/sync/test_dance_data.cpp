@@ -132,8 +132,7 @@ TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sy
   CADENCE_REQUIRE_SHARED(shared);
   test::TempDir dir;
   const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
-  // All eight songs (docs/dance-synthesis.md, "Measured"). Reggae 80 -> 104 joined them in session 3
-  // (0.53 -> 0.82) when junction blends began at the beat instead of being centred on it.
+  // All eight songs (docs/dance-synthesis.md, "Measured").
   for (const char* song : {"dev_hiphop_90", "dev_house_120", "dev_orch_rubato_90", "dev_piano_76_soft",
                            "dev_reggae_80_change_sil", "dev_waltz_140", "dev_rock_150", "dev_latin_170"}) {
     INFO(song);
