@@ -2,9 +2,9 @@
 // WAV files of 1.25, 2.5, 5 and 10 minutes, then reports for each the median wall time of analyze_music
 // over repeated runs (single thread), the peak resident memory of one analysis in a fresh process, and,
 // when `aubiotrack` (Debian aubio-tools) is on the PATH, its median time on the same file.
-// Targets (issue 4): 5 minutes in <= 0.3 s with peak memory <= 50 MB; cost linear in duration.
+// Targets: 5 minutes in <= 0.3 s with peak memory <= 50 MB; cost linear in duration.
 // With --hour it also writes a 1-hour file (one synthesized minute repeated, written block by block) and
-// reports one analysis's CPU time and peak memory (issue 11: memory must not grow with duration beyond the
+// reports one analysis's CPU time and peak memory (memory must not grow with duration beyond the
 // per-frame results).
 //
 //   bench_audio [--runs N] [--keep DIR] [--hour]     (internal: bench_audio --measure-memory FILE)
