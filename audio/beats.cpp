@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/numerics.h"
 #include "core/units.h"
 
 namespace cadence::audio {
@@ -46,42 +47,13 @@ void validate(const BeatOptions& o) {
   if (!(o.min_downbeat_confidence >= 0.0)) fail("min_downbeat_confidence", o.min_downbeat_confidence, "must be >= 0");
 }
 
-std::vector<double> gaussian_smooth(const std::vector<double>& x, double sigma_frames) {
-  if (sigma_frames < 0.25) return x;
-  const int half = static_cast<int>(std::ceil(3.0 * sigma_frames));
-  std::vector<double> kernel(static_cast<std::size_t>(2 * half + 1));
-  double sum = 0.0;
-  for (int i = -half; i <= half; ++i) {
-    kernel[static_cast<std::size_t>(i + half)] = std::exp(-0.5 * (i / sigma_frames) * (i / sigma_frames));
-    sum += kernel[static_cast<std::size_t>(i + half)];
-  }
-  std::vector<double> y(x.size(), 0.0);
-  const long n = static_cast<long>(x.size());
-  for (long t = 0; t < n; ++t) {
-    double acc = 0.0;
-    for (int i = -half; i <= half; ++i) {
-      const long j = t + i;
-      if (j >= 0 && j < n) acc += kernel[static_cast<std::size_t>(i + half)] * x[static_cast<std::size_t>(j)];
-    }
-    y[static_cast<std::size_t>(t)] = acc / sum;
-  }
-  return y;
-}
-
-// Sub-frame position of a peak at frame f by a parabola through f - 1, f, f + 1.
+// Sub-frame position of a local maximum at frame f (core/numerics.h's parabola through f - 1, f, f + 1);
+// a frame that is not a local maximum, or at an edge, stays where it is.
 double refine_peak(const std::vector<double>& o, std::size_t f) {
   if (f == 0 || f + 1 >= o.size()) return static_cast<double>(f);
   const double y0 = o[f - 1], y1 = o[f], y2 = o[f + 1];
-  const double denom = y0 - 2.0 * y1 + y2;
-  if (!(y1 >= y0 && y1 >= y2) || denom >= 0.0) return static_cast<double>(f);
-  return static_cast<double>(f) + std::clamp(0.5 * (y0 - y2) / denom, -0.5, 0.5);
-}
-
-double percentile_of(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
+  if (!(y1 >= y0 && y1 >= y2)) return static_cast<double>(f);
+  return static_cast<double>(f) + parabolic_peak_offset(y0, y1, y2);
 }
 
 }  // namespace
@@ -176,7 +148,7 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
       track.beat_confidence[i] *= std::min(1.0, flux / kMinBeatFlux);
     }
   }
-  track.confidence = track.beat_confidence.empty() ? 0.0 : percentile_of(track.beat_confidence, 0.5);
+  track.confidence = track.beat_confidence.empty() ? 0.0 : percentile(track.beat_confidence, 50.0);
   if (!options.downbeats) return;
   const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
   if (d.confidence >= options.min_downbeat_confidence) {
@@ -218,7 +190,7 @@ LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<do
   }
   e.on /= static_cast<double>(n - 1);
   e.mid /= static_cast<double>(n - 1);
-  e.periodicity = percentile_of(beat_acf(envelope.values, fps, beats_s, false), 0.5);
+  e.periodicity = percentile(beat_acf(envelope.values, fps, beats_s, false), 50.0);
   return e;
 }
 
@@ -293,7 +265,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   if (n == 0 || !(tempo.tempo_bpm > 0.0)) return track;
 
   const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * fps);
-  const double loud = percentile_of(o, 0.9);
+  const double loud = percentile(o, 90.0);
   if (!(loud > 1e-9)) return track;
 
   // Where the music starts and ends: the first and last frames with a clearly non-silent onset strength.
@@ -308,7 +280,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   for (std::size_t t = 0; t < n; ++t)
     period[t] = fps * kSecondsPerMinute / tempo.bpm_at(static_cast<double>(t) / fps);
   std::vector<double> cumulative(n, 0.0);
-  std::vector<long> backlink(n, -1);
+  std::vector<int> backlink(n, -1);
   const double max_period = *std::max_element(period.begin(), period.end());
   std::vector<double> log_interval(static_cast<std::size_t>(std::lround(2.0 * max_period)) + 2, 0.0);
   for (std::size_t d = 1; d < log_interval.size(); ++d) log_interval[d] = std::log(static_cast<double>(d));
@@ -333,7 +305,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
       arg = -1;
     }
     cumulative[t] = o[t] + best;
-    backlink[t] = arg;
+    backlink[t] = static_cast<int>(arg);
   }
   // The last beat: the best cumulative score within one period of the end of the music.
   const std::size_t end_from =
@@ -341,14 +313,13 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   std::size_t last = end_from;
   for (std::size_t t = end_from; t <= std::min(n - 1, last_active + 2); ++t)
     if (cumulative[t] > cumulative[last]) last = t;
-  std::vector<std::size_t> frames;
-  for (long t = static_cast<long>(last); t >= 0; t = backlink[static_cast<std::size_t>(t)]) frames.push_back(static_cast<std::size_t>(t));
-  std::reverse(frames.begin(), frames.end());
+  const std::vector<int> frames = backtrack(backlink, static_cast<int>(last));
 
   // Drop beats in the silence before the music (a chain that started there) .
   const double margin = 0.5 * period[first_active];
   std::vector<double> times;
-  for (std::size_t f : frames) {
+  for (const int frame : frames) {
+    const auto f = static_cast<std::size_t>(frame);
     if (static_cast<double>(f) + margin < static_cast<double>(first_active)) continue;
     times.push_back(refine_peak(o, f) / fps);
     track.beat_strength.push_back(o[f]);

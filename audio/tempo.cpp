@@ -10,6 +10,7 @@
 #include <kiss_fftr.h>
 
 #include "core/error.h"
+#include "core/numerics.h"
 #include "core/units.h"
 
 namespace cadence::audio {
@@ -250,11 +251,9 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
                    [](const TempoCandidate& x, const TempoCandidate& y) { return x.weighted > y.weighted; });
   // Parabolic refinement of the chosen peak on the log-BPM grid.
   double tempo = grid.bpm[chosen];
-  if (chosen > 0 && chosen + 1 < grid.bpm.size()) {
-    const double y0 = weighted[chosen - 1], y1 = weighted[chosen], y2 = weighted[chosen + 1];
-    const double denom = y0 - 2.0 * y1 + y2;
-    if (denom < 0.0) tempo *= std::pow(kGridStep, std::clamp(0.5 * (y0 - y2) / denom, -0.5, 0.5));
-  }
+  // chosen is the best grid point within +-3 %, so at least as high as its neighbours: a peak or a plateau.
+  if (chosen > 0 && chosen + 1 < grid.bpm.size())
+    tempo *= std::pow(kGridStep, parabolic_peak_offset(weighted[chosen - 1], weighted[chosen], weighted[chosen + 1]));
   result.tempo_bpm = tempo;
 
   // Local tempo curve: Viterbi over the grid within half an octave of the global tempo (the metrical
@@ -265,7 +264,8 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
   const std::size_t windows = salience.size();
   const std::size_t m = band.size();
   std::vector<double> score(m), next(m);
-  std::vector<std::vector<std::size_t>> back(windows, std::vector<std::size_t>(m, 0));
+  // State w * m + k: window w at band tempo k; one predecessor per state for core's backtrack().
+  std::vector<int> predecessor(windows * m, -1);
   std::vector<double> change_cost(m * m);
   for (std::size_t k = 0; k < m; ++k)
     for (std::size_t q = 0; q < m; ++q)
@@ -293,16 +293,14 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
         }
       }
       next[k] = best_prev + local[k];
-      back[w][k] = arg;
+      predecessor[w * m + k] = static_cast<int>((w - 1) * m + arg);
     }
     std::swap(score, next);
   }
-  std::size_t k = static_cast<std::size_t>(std::max_element(score.begin(), score.end()) - score.begin());
-  result.curve_bpm.assign(windows, 0.0);
-  for (std::size_t w = windows; w-- > 0;) {
-    result.curve_bpm[w] = grid.bpm[band[k]];
-    if (w > 0) k = back[w][k];
-  }
+  const auto k = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
+  result.curve_bpm.clear();
+  for (const int state : backtrack(predecessor, static_cast<int>((windows - 1) * m) + k))
+    result.curve_bpm.push_back(grid.bpm[band[static_cast<std::size_t>(state) % m]]);
   return result;
 }
 
