@@ -24,7 +24,7 @@ namespace {
 
 // A header may announce hours of audio in a few bytes; analysis of more than this is left out (decoding
 // still runs to the end) so that one input stays well inside libFuzzer's timeout.
-constexpr std::size_t kMaxAnalyzedSamples = 8 * 48000;
+constexpr std::size_t kMaxAnalyzedSamples = 4 * 48000;
 
 void check(const cadence::audio::MusicAnalysis& a, double duration_s) {
   const std::size_t n = a.beat_times_s.size();

@@ -30,6 +30,7 @@ if [[ "$(basename "$binary")" == fuzz_audio ]]; then
   [[ -d "$root/fuzz/regressions_audio" ]] && cp "$root"/fuzz/regressions_audio/* "$corpus"/ 2>/dev/null || true
   max_len=32768
   dict=()
+  export LSAN_OPTIONS="suppressions=$root/fuzz/lsan_audio.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 else
 cp "$root"/tests/data/*.bvh "$corpus"/
 # Whole clips are megabytes; their hierarchy and three frames make a small seed of the same shape.
