@@ -21,6 +21,45 @@ struct SndfileCloser {
 };
 using SndfilePtr = std::unique_ptr<SNDFILE, SndfileCloser>;
 
+// libsndfile virtual I/O over bytes in memory: MemoryView reads a caller's bytes, MemoryFile is a growable
+// buffer written to (so a WAV can then be written atomically). The length / seek / read / tell callbacks
+// are the same for both.
+struct MemoryView {
+  std::span<const std::uint8_t> bytes;
+  sf_count_t position = 0;
+};
+struct MemoryFile {
+  std::vector<char> bytes;
+  sf_count_t position = 0;
+};
+
+template <class Memory>
+sf_count_t mem_length(void* user) {
+  return static_cast<sf_count_t>(static_cast<Memory*>(user)->bytes.size());
+}
+template <class Memory>
+sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
+  auto* f = static_cast<Memory*>(user);
+  sf_count_t base = 0;
+  if (whence == SEEK_CUR) base = f->position;
+  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
+  f->position = std::max<sf_count_t>(0, base + offset);
+  return f->position;
+}
+template <class Memory>
+sf_count_t mem_read(void* ptr, sf_count_t count, void* user) {
+  auto* f = static_cast<Memory*>(user);
+  const auto size = static_cast<sf_count_t>(f->bytes.size());
+  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
+  if (n > 0) std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
+  f->position += n;
+  return n;
+}
+template <class Memory>
+sf_count_t mem_tell(void* user) {
+  return static_cast<Memory*>(user)->position;
+}
+
 std::string describe_format(int format) {
   SF_FORMAT_INFO major{};
   major.format = format & SF_FORMAT_TYPEMASK;
@@ -142,31 +181,7 @@ AudioInfo decode_blocks(SNDFILE* file, const SF_INFO& info, AudioInfo out, const
   return out;
 }
 
-// libsndfile virtual I/O over bytes already in memory (read only).
-struct MemoryView {
-  std::span<const std::uint8_t> bytes;
-  sf_count_t position = 0;
-};
-
-sf_count_t view_length(void* user) { return static_cast<sf_count_t>(static_cast<MemoryView*>(user)->bytes.size()); }
-sf_count_t view_seek(sf_count_t offset, int whence, void* user) {
-  auto* f = static_cast<MemoryView*>(user);
-  sf_count_t base = 0;
-  if (whence == SEEK_CUR) base = f->position;
-  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
-  f->position = std::max<sf_count_t>(0, base + offset);
-  return f->position;
-}
-sf_count_t view_read(void* ptr, sf_count_t count, void* user) {
-  auto* f = static_cast<MemoryView*>(user);
-  const auto size = static_cast<sf_count_t>(f->bytes.size());
-  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
-  if (n > 0) std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
-  f->position += n;
-  return n;
-}
 sf_count_t view_write(const void*, sf_count_t, void*) { return 0; }
-sf_count_t view_tell(void* user) { return static_cast<MemoryView*>(user)->position; }
 
 }  // namespace
 
@@ -183,7 +198,7 @@ AudioInfo read_audio_memory_blocks(std::span<const std::uint8_t> bytes, const st
   if (block_frames == 0) throw ParameterError("read_audio_memory_blocks: block_frames=0 must be > 0");
   if (bytes.empty()) throw IoError(name + ": no audio frames (empty file)");
   MemoryView view{bytes, 0};
-  SF_VIRTUAL_IO io{view_length, view_seek, view_read, view_write, view_tell};
+  SF_VIRTUAL_IO io{mem_length<MemoryView>, mem_seek<MemoryView>, mem_read<MemoryView>, view_write, mem_tell<MemoryView>};
   SF_INFO info{};
   SndfilePtr file(sf_open_virtual(&io, SFM_READ, &info, &view));
   if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
@@ -204,29 +219,6 @@ MonoAudio read_audio_mono(const std::filesystem::path& path) {
 
 namespace {
 
-// libsndfile virtual I/O into a growable memory buffer, so the WAV can then be written atomically.
-struct MemoryFile {
-  std::vector<char> bytes;
-  sf_count_t position = 0;
-};
-
-sf_count_t mem_length(void* user) { return static_cast<sf_count_t>(static_cast<MemoryFile*>(user)->bytes.size()); }
-sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
-  auto* f = static_cast<MemoryFile*>(user);
-  sf_count_t base = 0;
-  if (whence == SEEK_CUR) base = f->position;
-  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
-  f->position = std::max<sf_count_t>(0, base + offset);
-  return f->position;
-}
-sf_count_t mem_read(void* ptr, sf_count_t count, void* user) {
-  auto* f = static_cast<MemoryFile*>(user);
-  const sf_count_t size = static_cast<sf_count_t>(f->bytes.size());
-  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
-  std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
-  f->position += n;
-  return n;
-}
 sf_count_t mem_write(const void* ptr, sf_count_t count, void* user) {
   auto* f = static_cast<MemoryFile*>(user);
   const auto end = static_cast<std::size_t>(f->position + count);
@@ -235,7 +227,6 @@ sf_count_t mem_write(const void* ptr, sf_count_t count, void* user) {
   f->position += count;
   return count;
 }
-sf_count_t mem_tell(void* user) { return static_cast<MemoryFile*>(user)->position; }
 
 }  // namespace
 
@@ -247,7 +238,7 @@ void write_wav_pcm16(const std::filesystem::path& path, std::span<const float> m
   if (channels < 1 || channels > 64)
     throw ParameterError("write_wav_pcm16: channels=" + std::to_string(channels) + " must be in [1, 64]");
   MemoryFile memory;
-  SF_VIRTUAL_IO io{mem_length, mem_seek, mem_read, mem_write, mem_tell};
+  SF_VIRTUAL_IO io{mem_length<MemoryFile>, mem_seek<MemoryFile>, mem_read<MemoryFile>, mem_write, mem_tell<MemoryFile>};
   SF_INFO info{};
   info.samplerate = static_cast<int>(std::lround(sample_rate_hz));
   info.channels = channels;

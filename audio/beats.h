@@ -10,7 +10,17 @@
 // frame whose onset strength exceeds silence_threshold times its median over active frames) and after it
 // ends are removed, so the first beat falls on the first beat-like onset, not seconds later.
 //
-// Metrical check (track_beats without a given tempo and without a hint): the tracked level is the tatum,
+// Metrical level (track_beats without a given tempo and without a hint; thresholds and figures in
+// docs/music-analysis.md): the midpoint ratio of the first track (mean onset strength at the midpoints
+// between beats over that at the beats) picks the relatives worth a try. Empty midpoints mean a tatum or a
+// dotted / triplet relative of the beat, so the DP runs again at 3/2, 3/4, 4/3, 2/3 and 3 times the tempo
+// curve; filled midpoints mean a strong subdivision, so the double is tried. A relative qualifies when its
+// beats are periodic, land on onsets about as strong, and (non-binary ones) have filled midpoints; the
+// qualifying level nearest the prior centre wins. Departure from Ellis 2007 (one prior-weighted tempo): the
+// level is chosen from on-beat vs midpoint evidence in the spirit of Klapuri, Eronen & Astola, IEEE TASLP
+// 14(1), 2006 (tatum / tactus / measure); the prior still breaks ties between octaves.
+//
+// Metrical check (after the above): the tracked level is the tatum,
 // not the beat, when the midpoints between its beats carry almost no onsets (< 10 % of the beats') and its
 // beats alternate strong/weak (even and odd beats differ by > 15 % in summed onset strength, full band or
 // bass band). Then every other beat is kept, on the phase
