@@ -172,16 +172,19 @@ double TempoEstimate::bpm_at(double time_s) const {
   return std::exp(std::log(curve_bpm[i - 1]) * (1.0 - f) + std::log(curve_bpm[i]) * f);
 }
 
-TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& options) {
-  validate(options);
-  validate_envelope(envelope);
-  TempoEstimate result;
-  const double fps = envelope.frames_per_s;
-  const std::size_t n = envelope.values.size();
-  const Grid grid = make_grid(options, fps);
-  if (n < 8 || grid.bpm.size() < 2) return result;
+namespace {
 
-  // Windows of window_s (shorter files: one window over everything), hop hop_s.
+// Comb salience over the grid for each window of window_s seconds (hop hop_s; a shorter file is one
+// window), and the window centres in s.
+struct WindowSaliences {
+  std::vector<std::vector<double>> salience;  // per window, per grid point
+  std::vector<double> centres_s;
+};
+
+WindowSaliences window_saliences(const std::vector<double>& values, double fps, const Grid& grid,
+                                 const TempoOptions& options) {
+  WindowSaliences out;
+  const std::size_t n = values.size();
   const std::size_t win = std::min(n, static_cast<std::size_t>(std::lround(options.window_s * fps)));
   const std::size_t hop = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(options.hop_s * fps)));
   const double max_lag_needed = grid.lag_frames.front() * kCombMultiples + kCombMultiples + 2;
@@ -197,15 +200,14 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
   std::vector<double> taper_acf;
   acf.run(taper, max_lag, taper_acf);
 
-  std::vector<std::vector<double>> salience;  // per window, per grid point
   std::vector<float> segment(win);
   std::vector<double> a;
   for (std::size_t start = 0;; start += hop) {
     const std::size_t s = std::min(start, n - win);
     double mean = 0.0;
-    for (std::size_t i = 0; i < win; ++i) mean += envelope.values[s + i];
+    for (std::size_t i = 0; i < win; ++i) mean += values[s + i];
     mean /= static_cast<double>(win);
-    for (std::size_t i = 0; i < win; ++i) segment[i] = static_cast<float>((envelope.values[s + i] - mean) * taper[i]);
+    for (std::size_t i = 0; i < win; ++i) segment[i] = static_cast<float>((values[s + i] - mean) * taper[i]);
     acf.run(segment, max_lag, a);
     std::vector<double> sal;
     if (a[0] > 1e-12) {
@@ -214,20 +216,22 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
     } else {
       sal.assign(grid.bpm.size(), 0.0);
     }
-    salience.push_back(std::move(sal));
-    result.curve_times_s.push_back((static_cast<double>(s) + 0.5 * static_cast<double>(win)) / fps);
+    out.salience.push_back(std::move(sal));
+    out.centres_s.push_back((static_cast<double>(s) + 0.5 * static_cast<double>(win)) / fps);
     if (s + win >= n) break;
   }
+  return out;
+}
 
-  // Global salience: mean over windows (the tempo that covers most of the music wins).
+// The global tempo from the mean salience over windows (the tempo that covers most of the music wins),
+// weighted by the prior; fills result.candidates and result.tempo_bpm (0 without periodicity).
+void choose_global_tempo(const WindowSaliences& windows, const Grid& grid, const TempoOptions& options,
+                         TempoEstimate& result) {
   std::vector<double> global(grid.bpm.size(), 0.0);
-  for (const auto& sal : salience)
-    for (std::size_t j = 0; j < sal.size(); ++j) global[j] += sal[j] / static_cast<double>(salience.size());
+  for (const auto& sal : windows.salience)
+    for (std::size_t j = 0; j < sal.size(); ++j) global[j] += sal[j] / static_cast<double>(windows.salience.size());
   const double peak = *std::max_element(global.begin(), global.end());
-  if (!(peak > 1e-6)) {
-    result.curve_times_s.clear();
-    return result;
-  }
+  if (!(peak > 1e-6)) return;
   const bool hinted = options.tempo_hint_bpm > 0.0;
   const double centre = hinted ? options.tempo_hint_bpm : options.prior_center_bpm;
   const double width = hinted ? options.hint_width_octaves : options.prior_width_octaves;
@@ -249,23 +253,26 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
   }
   std::stable_sort(result.candidates.begin(), result.candidates.end(),
                    [](const TempoCandidate& x, const TempoCandidate& y) { return x.weighted > y.weighted; });
-  // Parabolic refinement of the chosen peak on the log-BPM grid.
+  // Parabolic refinement of the chosen peak on the log-BPM grid. chosen is the best grid point within
+  // +-3 %, so at least as high as its neighbours: a peak or a plateau.
   double tempo = grid.bpm[chosen];
-  // chosen is the best grid point within +-3 %, so at least as high as its neighbours: a peak or a plateau.
   if (chosen > 0 && chosen + 1 < grid.bpm.size())
     tempo *= std::pow(kGridStep, parabolic_peak_offset(weighted[chosen - 1], weighted[chosen], weighted[chosen + 1]));
   result.tempo_bpm = tempo;
+}
 
-  // Local tempo curve: Viterbi over the grid within half an octave of the global tempo (the metrical
-  // level is decided globally; the local tempo may drift or jump within it).
+// Local tempo curve: Viterbi over the grid within half an octave of the global tempo (the metrical level
+// is decided globally; the local tempo may drift or jump within it). One BPM per window.
+std::vector<double> tempo_curve(const WindowSaliences& windows, const Grid& grid, double tempo,
+                                const TempoOptions& options) {
   std::vector<std::size_t> band;
   for (std::size_t j = 0; j < grid.bpm.size(); ++j)
     if (std::abs(std::log2(grid.bpm[j] / tempo)) <= 0.5) band.push_back(j);
-  const std::size_t windows = salience.size();
+  const std::size_t count = windows.salience.size();
   const std::size_t m = band.size();
   std::vector<double> score(m), next(m);
   // State w * m + k: window w at band tempo k; one predecessor per state for core's backtrack().
-  std::vector<int> predecessor(windows * m, -1);
+  std::vector<int> predecessor(count * m, -1);
   std::vector<double> change_cost(m * m);
   for (std::size_t k = 0; k < m; ++k)
     for (std::size_t q = 0; q < m; ++q)
@@ -274,13 +281,13 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
   for (std::size_t k = 0; k < m; ++k) band_prior[k] = log_normal_prior(grid.bpm[band[k]], tempo, 0.5);
   std::vector<double> local(m);
   auto local_scores = [&](std::size_t w) {
-    const auto& sal = salience[w];
+    const auto& sal = windows.salience[w];
     const double mx = *std::max_element(sal.begin(), sal.end());
     for (std::size_t k = 0; k < m; ++k) local[k] = (mx > 1e-9 ? sal[band[k]] / mx : 0.0) * band_prior[k];
   };
   local_scores(0);
   score = local;
-  for (std::size_t w = 1; w < windows; ++w) {
+  for (std::size_t w = 1; w < count; ++w) {
     local_scores(w);
     for (std::size_t k = 0; k < m; ++k) {
       double best_prev = -std::numeric_limits<double>::infinity();
@@ -298,9 +305,25 @@ TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& 
     std::swap(score, next);
   }
   const auto k = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
-  result.curve_bpm.clear();
-  for (const int state : backtrack(predecessor, static_cast<int>((windows - 1) * m) + k))
-    result.curve_bpm.push_back(grid.bpm[band[static_cast<std::size_t>(state) % m]]);
+  std::vector<double> curve;
+  for (const int state : backtrack(predecessor, static_cast<int>((count - 1) * m) + k))
+    curve.push_back(grid.bpm[band[static_cast<std::size_t>(state) % m]]);
+  return curve;
+}
+
+}  // namespace
+
+TempoEstimate estimate_tempo(const OnsetEnvelope& envelope, const TempoOptions& options) {
+  validate(options);
+  validate_envelope(envelope);
+  TempoEstimate result;
+  const Grid grid = make_grid(options, envelope.frames_per_s);
+  if (envelope.values.size() < 8 || grid.bpm.size() < 2) return result;
+  const WindowSaliences windows = window_saliences(envelope.values, envelope.frames_per_s, grid, options);
+  choose_global_tempo(windows, grid, options, result);
+  if (!(result.tempo_bpm > 0.0)) return result;
+  result.curve_times_s = windows.centres_s;
+  result.curve_bpm = tempo_curve(windows, grid, result.tempo_bpm, options);
   return result;
 }
 

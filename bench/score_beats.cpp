@@ -138,43 +138,32 @@ bool has_warning(const cadence::audio::MusicAnalysis& a, const std::string& what
   return false;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << "usage: score_beats CORPUS_DIR [--split all|tune|test] [--other DIR] [--other-name NAME] "
-                 "[--tempo-hint BPM]\n";
-    return 2;
-  }
-  const fs::path dir = argv[1];
-  fs::path other;
+struct Config {
+  fs::path dir, other;
   std::string other_name = "other", split = "all";
   cadence::audio::AnalyzeOptions options;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string key = argv[i];
-    if (key == "--other") other = argv[i + 1];
-    else if (key == "--other-name") other_name = argv[i + 1];
-    else if (key == "--split") split = argv[i + 1];
-    else if (key == "--tempo-hint") options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
-    else if (key == "--prior-center") options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
-    else if (key == "--prior-width") options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
-    else if (key == "--metrical-check") options.beats.metrical_check = std::string(argv[i + 1]) == "on";
-  }
-  // Optional: manifest.json with per-file "downbeats" (bar starts, s) and "meter".
-  nlohmann::json manifest;
-  if (std::ifstream m(dir / "manifest.json"); m) manifest = nlohmann::json::parse(m, nullptr, false);
-  auto reference_downbeats = [&](const std::string& name, int& meter) {
-    std::vector<double> out;
-    if (!manifest.is_array()) return out;
-    for (const auto& e : manifest)
-      if (e.value("name", "") == name) {
-        meter = e.value("meter", 0);
-        if (e.contains("downbeats")) out = e["downbeats"].get<std::vector<double>>();
-      }
-    return out;
-  };
-  double sum_down_f = 0.0;
-  int meter_ok = 0, down_files = 0;
+  nlohmann::json manifest;  // optional manifest.json with per-file "downbeats" (bar starts, s) and "meter"
+};
+
+struct Totals {
+  Scores sum, sum_other;
+  double sum_conf = 0.0, min_conf = std::numeric_limits<double>::infinity(), sum_down_f = 0.0;
+  int files = 0, acc1 = 0, acc2 = 0, other_acc1 = 0, warned = 0, meter_ok = 0, down_files = 0;
+};
+
+std::vector<double> reference_downbeats(const nlohmann::json& manifest, const std::string& name, int& meter) {
+  std::vector<double> out;
+  if (!manifest.is_array()) return out;
+  for (const auto& e : manifest)
+    if (e.value("name", "") == name) {
+      meter = e.value("meter", 0);
+      if (e.contains("downbeats")) out = e["downbeats"].get<std::vector<double>>();
+    }
+  return out;
+}
+
+// The audio files with a .beats file beside them, in the chosen half (see the header), sorted.
+std::vector<fs::path> corpus_files(const fs::path& dir, const std::string& split) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) {
     const auto ext = e.path().extension();
@@ -184,72 +173,102 @@ int main(int argc, char** argv) {
     files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
+  return files;
+}
 
+// Analyzes one file, prints its row and adds it to the totals.
+void score_file(const fs::path& file, const Config& c, Totals& t) {
+  const std::string name = file.stem().string();
+  const std::vector<double> ref = read_times(fs::path(file).replace_extension(".beats"));
+  const double ref_bpm = read_number(fs::path(file).replace_extension(".tempo"));
+  cadence::audio::MusicAnalysis a;
+  try {
+    a = cadence::audio::analyze_music(file, c.options);
+  } catch (const cadence::Error& e) {
+    std::printf("%-44s error: %s\n", name.c_str(), e.what());
+    return;
+  }
+  const auto ref5 = cadence::trim_beats(ref, 5.0);
+  const auto est5 = cadence::trim_beats(a.beat_times_s, 5.0);
+  const Scores s = score(ref5, est5);
+  const bool ok1 = tempo_ok(a.tempo_bpm, ref_bpm);
+  bool ok2 = false;
+  for (double m : {1.0, 2.0, 0.5, 3.0, 1.0 / 3.0}) ok2 = ok2 || tempo_ok(a.tempo_bpm, ref_bpm * m);
+  ++t.files;
+  t.sum.f += s.f;
+  t.sum.cmlt += s.cmlt;
+  t.sum.amlt += s.amlt;
+  t.acc1 += ok1;
+  t.acc2 += ok2;
+  t.sum_conf += a.confidence;
+  t.min_conf = std::min(t.min_conf, a.confidence);
+  t.warned += has_warning(a, "no steady beat");
+  int meter = 0;
+  const auto ref_down = cadence::trim_beats(reference_downbeats(c.manifest, name, meter), 5.0);
+  double down_f = -1.0;
+  if (!ref_down.empty()) {
+    down_f = cadence::beat_f_measure(ref_down, cadence::trim_beats(a.downbeat_times_s, 5.0), 0.070);
+    t.sum_down_f += down_f;
+    t.meter_ok += a.beats_per_bar == meter;
+    ++t.down_files;
+  }
+  std::printf("%-44s %7.2f %7.2f %6.3f %6.3f %6.3f %5s %5s %8.1f %5.2f %4d %6.3f", name.c_str(), ref_bpm, a.tempo_bpm,
+              s.f, s.cmlt, s.amlt, ok1 ? "yes" : "no", ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5),
+              a.confidence, a.beats_per_bar, down_f);
+  if (!c.other.empty()) {
+    const std::vector<double> est = read_times(c.other / (name + ".txt"));
+    const Scores so = score(ref5, cadence::trim_beats(est, 5.0));
+    const double bpm_o = est.size() >= 2 ? cadence::audio::tempo_from_beats(est) : 0.0;
+    t.sum_other.f += so.f;
+    t.sum_other.amlt += so.amlt;
+    t.other_acc1 += tempo_ok(bpm_o, ref_bpm);
+    std::printf(" | %-6s %6.3f %6.3f %7.2f", "", so.f, so.amlt, bpm_o);
+  }
+  std::printf("\n");
+}
+
+void print_summary(const Config& c, const Totals& t) {
+  const double n = std::max(1.0, static_cast<double>(t.files));
+  std::printf("%s (%d files, split %s): mean F %.3f, CMLt %.3f, AMLt %.3f, tempo Acc1 %d/%d = %.3f, Acc2 %d/%d, "
+              "confidence mean %.2f min %.2f, 'no steady beat' on %d",
+              c.dir.filename().string().c_str(), t.files, c.split.c_str(), t.sum.f / n, t.sum.cmlt / n, t.sum.amlt / n,
+              t.acc1, t.files, t.acc1 / n, t.acc2, t.files, t.sum_conf / n, t.files ? t.min_conf : 0.0, t.warned);
+  if (!c.other.empty())
+    std::printf(" | %s: mean F %.3f, AMLt %.3f, tempo Acc1 %d/%d", c.other_name.c_str(), t.sum_other.f / n,
+                t.sum_other.amlt / n, t.other_acc1, t.files);
+  std::printf("\n");
+  if (t.down_files > 0)
+    std::printf("downbeats: mean F %.3f (+-70 ms, after 5 s), meter right on %d/%d\n", t.sum_down_f / t.down_files,
+                t.meter_ok, t.down_files);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: score_beats CORPUS_DIR [--split all|tune|test] [--other DIR] [--other-name NAME] "
+                 "[--tempo-hint BPM]\n";
+    return 2;
+  }
+  Config c;
+  c.dir = argv[1];
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string key = argv[i];
+    if (key == "--other") c.other = argv[i + 1];
+    else if (key == "--other-name") c.other_name = argv[i + 1];
+    else if (key == "--split") c.split = argv[i + 1];
+    else if (key == "--tempo-hint") c.options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
+    else if (key == "--prior-center") c.options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
+    else if (key == "--prior-width") c.options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
+    else if (key == "--metrical-check") c.options.beats.metrical_check = std::string(argv[i + 1]) == "on";
+  }
+  if (std::ifstream m(c.dir / "manifest.json"); m) c.manifest = nlohmann::json::parse(m, nullptr, false);
   std::printf("%-44s %7s %7s %6s %6s %6s %5s %5s %8s %5s %4s %6s", "file", "refBPM", "estBPM", "F", "CMLt", "AMLt",
               "acc1", "acc2", "off_ms", "conf", "bpb", "downF");
-  if (!other.empty()) std::printf(" | %-6s %6s %6s %7s", other_name.c_str(), "F", "AMLt", "BPM");
+  if (!c.other.empty()) std::printf(" | %-6s %6s %6s %7s", c.other_name.c_str(), "F", "AMLt", "BPM");
   std::printf("\n");
-  Scores sum, sum_other;
-  double min_conf = std::numeric_limits<double>::infinity(), sum_conf = 0.0;
-  int acc1 = 0, acc2 = 0, other_acc1 = 0, warned = 0;
-  for (const fs::path& file : files) {
-    const std::string name = file.stem().string();
-    const std::vector<double> ref = read_times(fs::path(file).replace_extension(".beats"));
-    const double ref_bpm = read_number(fs::path(file).replace_extension(".tempo"));
-    cadence::audio::MusicAnalysis a;
-    try {
-      a = cadence::audio::analyze_music(file, options);
-    } catch (const cadence::Error& e) {
-      std::printf("%-44s error: %s\n", name.c_str(), e.what());
-      continue;
-    }
-    const auto ref5 = cadence::trim_beats(ref, 5.0);
-    const auto est5 = cadence::trim_beats(a.beat_times_s, 5.0);
-    const Scores s = score(ref5, est5);
-    const bool ok1 = tempo_ok(a.tempo_bpm, ref_bpm);
-    bool ok2 = false;
-    for (double m : {1.0, 2.0, 0.5, 3.0, 1.0 / 3.0}) ok2 = ok2 || tempo_ok(a.tempo_bpm, ref_bpm * m);
-    sum.f += s.f;
-    sum.cmlt += s.cmlt;
-    sum.amlt += s.amlt;
-    acc1 += ok1;
-    acc2 += ok2;
-    sum_conf += a.confidence;
-    min_conf = std::min(min_conf, a.confidence);
-    warned += has_warning(a, "no steady beat");
-    int meter = 0;
-    const auto ref_down = cadence::trim_beats(reference_downbeats(name, meter), 5.0);
-    double down_f = -1.0;
-    if (!ref_down.empty()) {
-      down_f = cadence::beat_f_measure(ref_down, cadence::trim_beats(a.downbeat_times_s, 5.0), 0.070);
-      sum_down_f += down_f;
-      meter_ok += a.beats_per_bar == meter;
-      ++down_files;
-    }
-    std::printf("%-44s %7.2f %7.2f %6.3f %6.3f %6.3f %5s %5s %8.1f %5.2f %4d %6.3f", name.c_str(), ref_bpm, a.tempo_bpm,
-                s.f, s.cmlt, s.amlt, ok1 ? "yes" : "no", ok2 ? "yes" : "no", 1000.0 * mean_offset(ref5, est5),
-                a.confidence, a.beats_per_bar, down_f);
-    if (!other.empty()) {
-      const std::vector<double> est = read_times(other / (name + ".txt"));
-      const Scores so = score(ref5, cadence::trim_beats(est, 5.0));
-      const double bpm_o = est.size() >= 2 ? cadence::audio::tempo_from_beats(est) : 0.0;
-      sum_other.f += so.f;
-      sum_other.amlt += so.amlt;
-      other_acc1 += tempo_ok(bpm_o, ref_bpm);
-      std::printf(" | %-6s %6.3f %6.3f %7.2f", "", so.f, so.amlt, bpm_o);
-    }
-    std::printf("\n");
-  }
-  const double n = std::max<double>(1.0, static_cast<double>(files.size()));
-  std::printf("%s (%zu files, split %s): mean F %.3f, CMLt %.3f, AMLt %.3f, tempo Acc1 %d/%zu = %.3f, Acc2 %d/%zu, "
-              "confidence mean %.2f min %.2f, 'no steady beat' on %d",
-              dir.filename().string().c_str(), files.size(), split.c_str(), sum.f / n, sum.cmlt / n, sum.amlt / n,
-              acc1, files.size(), acc1 / n, acc2, files.size(), sum_conf / n, files.empty() ? 0.0 : min_conf, warned);
-  if (!other.empty())
-    std::printf(" | %s: mean F %.3f, AMLt %.3f, tempo Acc1 %d/%zu", other_name.c_str(), sum_other.f / n,
-                sum_other.amlt / n, other_acc1, files.size());
-  std::printf("\n");
-  if (down_files > 0)
-    std::printf("downbeats: mean F %.3f (+-70 ms, after 5 s), meter right on %d/%d\n", sum_down_f / down_files, meter_ok, down_files);
+  Totals totals;
+  for (const fs::path& file : corpus_files(c.dir, c.split)) score_file(file, c, totals);
+  print_summary(c, totals);
   return 0;
 }
