@@ -15,6 +15,7 @@ option(CADENCE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(CADENCE_BUILD_TESTS "Build the test executables" ${PROJECT_IS_TOP_LEVEL})
 
 include(GNUInstallDirs)
+include(cmake/CadencePublicHeaders.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -38,6 +39,11 @@ add_subdirectory(src/core)
 add_subdirectory(motion)
 add_subdirectory(audio)
 add_subdirectory(sync)
+# audio/ installs its own headers (audio/CMakeLists.txt); they are listed here for the header check and
+# the install test until audio/CMakeLists.txt calls cadence_public_headers itself.
+set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADERS
+  audio/audio_file.h audio/stft.h audio/onset.h audio/tempo.h audio/beats.h audio/analyze.h)
+set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADER_TARGETS cadence_audio)
 add_subdirectory(src/cli)
 add_subdirectory(bench)
 if(CADENCE_FUZZ)
@@ -45,11 +51,13 @@ if(CADENCE_FUZZ)
 endif()
 
 if(CADENCE_BUILD_TESTS)
+  cadence_check_public_headers()  # target cadence_header_check: each public header compiles on its own
   enable_testing()
   add_subdirectory(tests)
 endif()
 
-# Install and export: find_package(cadence) gives cadence::motion, cadence::audio, cadence::sync.
+# Install and export: find_package(cadence) gives cadence::core, cadence::motion, cadence::audio,
+# cadence::eval, cadence::synth, cadence::preview, cadence::sync_io and cadence::sync (all four).
 include(CMakePackageConfigHelpers)
 install(EXPORT cadenceTargets NAMESPACE cadence:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cadence)
 configure_package_config_file(cmake/cadenceConfig.cmake.in

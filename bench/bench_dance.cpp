@@ -16,7 +16,10 @@
 #include "audio/audio_file.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
-#include "sync/dance.h"
+#include "sync/io/clip_database.h"
+#include "sync/io/plan_file.h"
+#include "sync/synth/dance.h"
+#include "sync/synth/render.h"
 #include "bench_timing.h"
 
 using namespace cadence;

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "sync/report.h"
+#include "sync/preview/report.h"
 #include "bench_timing.h"
 
 namespace {

@@ -34,5 +34,5 @@ set_target_properties(cadence_motion PROPERTIES EXPORT_NAME motion POSITION_INDE
 install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h annotation.h
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/motion)
+cadence_public_headers(cadence_motion motion conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h
+                       annotation.h)

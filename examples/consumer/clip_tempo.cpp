@@ -1,11 +1,13 @@
-// clip_tempo CLIP.bvh [MUSIC]: the motion tempo of a clip (and the music's tempo), through the installed
-// cadence::motion and cadence::audio libraries.
+// clip_tempo CLIP.bvh [MUSIC]: the motion tempo of a clip (and the music's tempo and how the clip's
+// beats line up with the music's), through the installed cadence::motion, cadence::audio and
+// cadence::eval libraries.
 #include <iostream>
 
 #include "audio/analyze.h"
 #include "core/error.h"
 #include "motion/bvh.h"
 #include "motion/motion_beats.h"
+#include "sync/eval/metrics.h"
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -19,6 +21,8 @@ int main(int argc, char** argv) {
     if (argc > 2) {
       const cadence::audio::MusicAnalysis music = cadence::audio::analyze_music(argv[2]);
       std::cout << "music tempo " << music.tempo_bpm << " BPM, " << music.beat_times_s.size() << " beats\n";
+      const cadence::sync::BeatAlignment a = cadence::sync::measure_beat_alignment(music.beat_times_s, beats.beat_times_s);
+      std::cout << "beat alignment score over music beats " << a.score_over_music << "\n";
     }
   } catch (const cadence::Error& e) {
     std::cerr << "error: " << e.what() << "\n";

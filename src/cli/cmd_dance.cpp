@@ -15,9 +15,11 @@
 #include "core/error.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
-#include "sync/alignment.h"
-#include "sync/dance.h"
-#include "sync/report.h"
+#include "sync/eval/alignment.h"
+#include "sync/io/clip_database.h"
+#include "sync/io/plan_file.h"
+#include "sync/synth/dance.h"
+#include "sync/preview/report.h"
 
 namespace cadence::cli {
 
@@ -34,7 +36,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--max-speed-change", options.max_speed_change,
                  "playback speed stays within [1/(1+x), 1+x]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
   sub.add_option("--blend-window-s", options.blend_window_s,
-                 "shortest blend window centred on each junction beat, s (it spans at least one local motion-beat period)")
+                 "shortest junction blend window, s: the blend begins at the junction beat and runs over this window after it (at least --blend-window-beats local motion-beat periods)")
       ->capture_default_str()->check(CLI::Range(0.02, 2.0));
   sub.add_option("--blend-window-beats", options.blend_window_beats,
                  "the blend window spans at least this many local motion-beat periods (0: --blend-window-s only)")
@@ -134,7 +136,7 @@ int run_dance(const DanceCliOptions& options) {
   inputs.band_min = result.plan.min_speed_ratio;
   inputs.band_max = result.plan.max_speed_ratio;
   sync::AlignmentCheckOptions check_options;
-  check_options.junction_window_s = 0.5 * result.blend_window_s;
+  check_options.junction_window_s = result.junction_window_s;
   const sync::AlignmentCheck check = sync::check_alignment(inputs, check_options);
 
   sync::PlanJsonContext context;

@@ -3,9 +3,9 @@
 //                [--index FILE]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
 // stale), plans, warps
-// and blends clips so motion beats land on the music's beats (sync/dance.h), writes the BVH and the plan
+// and blends clips so motion beats land on the music's beats (sync/synth/dance.h), writes the BVH and the plan
 // JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
-// (sync/alignment.h) and prints a summary. Deterministic for a given seed.
+// (sync/eval/alignment.h) and prints a summary. Deterministic for a given seed.
 #pragma once
 
 #include <cstdint>
@@ -27,7 +27,7 @@ struct DanceCliOptions {
   std::string skeleton;          // empty: the rig whose usable clips hold the most motion beats
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods
-  std::string report;            // optional HTML alignment report (sync/report.h), as `cadence report`
+  std::string report;            // optional HTML alignment report (sync/preview/report.h), as `cadence report`
 };
 
 void setup_dance(CLI::App& sub, DanceCliOptions& options);

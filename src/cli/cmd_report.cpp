@@ -10,7 +10,8 @@
 #include "audio/analyze.h"
 #include "core/atomic_file.h"
 #include "motion/bvh.h"
-#include "sync/report.h"
+#include "sync/io/plan_file.h"
+#include "sync/preview/report.h"
 
 namespace cadence::cli {
 

@@ -1,5 +1,5 @@
 // `cadence report --motion OUT.bvh [--music MUSIC] [--plan PLAN.json] -o REPORT.html [--json METRICS.json]`:
-// the alignment preview report (sync/report.h). With music: the motion's re-detected beats against the
+// the alignment preview report (sync/preview/report.h). With music: the motion's re-detected beats against the
 // music's; motion only: a preview of the clip's motion beats and tempo. Prints a short summary.
 #pragma once
 

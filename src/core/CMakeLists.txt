@@ -7,4 +7,4 @@ target_include_directories(cadence_core INTERFACE
 target_compile_features(cadence_core INTERFACE cxx_std_20)
 set_target_properties(cadence_core PROPERTIES EXPORT_NAME core)
 install(TARGETS cadence_core EXPORT cadenceTargets)
-install(FILES error.h units.h atomic_file.h numerics.h beat_metrics.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/core)
+cadence_public_headers(cadence_core core error.h units.h atomic_file.h numerics.h beat_metrics.h)

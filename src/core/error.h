@@ -31,10 +31,12 @@ public:
 private:
   static std::string format(const std::string& path, std::size_t line, std::size_t column,
                             const std::string& message) {
+    // Appended piece by piece: GCC 12 reports a false -Wrestrict for `":" + std::to_string(n)` in
+    // some inlining contexts.
     std::string out = path;
-    if (line > 0) out += ":" + std::to_string(line);
-    if (column > 0) out += ":" + std::to_string(column);
-    return out + ": " + message;
+    if (line > 0) out.append(":").append(std::to_string(line));
+    if (column > 0) out.append(":").append(std::to_string(column));
+    return out.append(": ").append(message);
   }
   std::string path_;
   std::size_t line_ = 0;

@@ -1,25 +1,17 @@
-# tests_sync: unit tests of cadence_sync on synthetic clips, plus integration tests on the bundled
-# example and on ../shared (skipped with a message when it is absent).
+# tests_sync: unit tests of sync/'s libraries on synthetic clips (folders mirror sync/), plus integration
+# tests on the bundled example and on ../shared (skipped with a message when it is absent).
 add_executable(tests_sync
-  test_time_warp.cpp
-  test_blend.cpp
-  test_plan.cpp
-  test_dance.cpp
-  test_dance_data.cpp
+  synth/test_time_warp.cpp
+  synth/test_blend.cpp
+  synth/test_plan.cpp
+  synth/test_dance.cpp
+  synth/test_dance_data.cpp
+  eval/test_metrics.cpp
+  preview/test_report.cpp
+  io/test_plan_file.cpp
 )
-target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings)
+target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings nlohmann_json::nlohmann_json)
 catch_discover_tests(tests_sync)
-
-# ---- report (issue 6): metrics and report tests. If tests_sync is defined above, this block only adds
-# its sources; otherwise it defines the executable (move the definition above when adding one).
-if(NOT TARGET tests_sync)
-  add_executable(tests_sync)
-  target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings)
-  catch_discover_tests(tests_sync)
-endif()
-target_sources(tests_sync PRIVATE test_metrics.cpp test_report.cpp)
-target_link_libraries(tests_sync PRIVATE nlohmann_json::nlohmann_json)
-# ---- end report
 
 # `cadence dance` end to end on the bundled example (scratch outputs in the build tree).
 add_test(NAME cli_dance_example

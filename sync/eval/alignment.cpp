@@ -1,4 +1,4 @@
-#include "sync/alignment.h"
+#include "sync/eval/alignment.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,6 @@
 #include "core/beat_metrics.h"
 #include "core/error.h"
 #include "motion/fk.h"
-#include "sync/dance.h"
 
 namespace cadence::sync {
 
@@ -91,17 +90,15 @@ AlignmentCheck check_alignment(const AlignmentInputs& inputs, const AlignmentChe
     const std::vector<double> values = source_accelerations(*source);
     source_values.insert(source_values.end(), values.begin(), values.end());
   }
-  check.source_p99_acceleration = source_values.empty() ? 0.0 : percentile(std::move(source_values), 99.0);
+  check.source_p99_acceleration = junction_reference_p99(std::move(source_values));
   check.junction_times_s = inputs.junction_times_s;
   if (!inputs.junction_times_s.empty() && out.frame_count() >= 3) {
-    const JunctionAcceleration j = measure_junction_acceleration(motion::forward_kinematics(out), out.frame_time_s,
-                                                                 inputs.junction_times_s, options.junction_window_s);
+    const JunctionAcceleration j =
+        measure_junction_acceleration(motion::forward_kinematics(out), out.frame_time_s, inputs.junction_times_s,
+                                      options.junction_window_s, check.source_p99_acceleration);
     check.junction_peak_acceleration = j.peak_per_junction;
-    for (double peak : j.peak_per_junction) {
-      const double ratio = check.source_p99_acceleration > 0.0 ? peak / check.source_p99_acceleration : 0.0;
-      check.junction_ratio.push_back(ratio);
-      if (std::isfinite(ratio)) check.worst_junction_ratio = std::max(check.worst_junction_ratio, ratio);
-    }
+    check.junction_ratio = j.ratio_per_junction;
+    check.worst_junction_ratio = j.worst_ratio;
   }
   return check;
 }
@@ -175,8 +172,8 @@ std::string alignment_summary(const AlignmentCheck& c) {
   }
   s << "speed ratio " << c.min_speed_ratio << "-" << c.max_speed_ratio << " per beat (instantaneous "
     << c.min_instant_speed << "-" << c.max_instant_speed << "; band " << c.band_min << "-" << c.band_max << ")\n";
-  s << "junctions: " << c.junction_times_s.size() << ", worst peak joint acceleration " << c.worst_junction_ratio
-    << "x the source clips' 99th percentile\n";
+  s << "junctions: " << c.junction_times_s.size() << ", worst junction acceleration ratio " << c.worst_junction_ratio
+    << " (peak joint acceleration / the source clips' p99; re-measured on the written BVH)\n";
   return s.str();
 }
 

@@ -8,26 +8,25 @@
 // and mixed with it over a window that begins at the junction beat (junction_blend_windows_s): the beat
 // and the approach to it are segment i - 1's own, so its accent survives (a window centred on the beat
 // mixes two movements there; measured in docs/dance-synthesis.md). Planted feet are pinned during the mix (blend.h). The output frame rate is the first
-// usable clip's, or `frame_time_s`.
+// usable clip's, or `frame_time_s`. The rendering stages are in render.h (private to this library).
 //
-// Junction bound: after rendering, each junction's peak joint acceleration (max over points within
-// half the widest blend window of the blend's middle, as the alignment check measures it) is compared with the 99th
-// percentile of the used source clips' joint accelerations; the jumps of junctions above
-// max_junction_acceleration_ratio times that are removed from the beat graph and the dance is planned
+// Junction bound: after rendering, each junction's acceleration ratio (sync/eval/metrics.h
+// measure_junction_acceleration: peak joint acceleration within half the widest blend window of the
+// blend's middle over the 99th percentile of the used source clips' joint accelerations, the one
+// junction metric the alignment check and the report show too) is computed; the jumps of junctions above
+// max_junction_acceleration_ratio are removed from the beat graph and the dance is planned
 // again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
 // ratio is kept, with a warning).
 #pragma once
 
-#include <cstdint>
-#include <filesystem>
 #include <string>
 #include <vector>
 
-#include "motion/annotation.h"
 #include "motion/motion.h"
-#include "sync/plan.h"
-#include "sync/segments.h"
-#include "sync/time_warp.h"
+#include "sync/synth/plan.h"
+#include "sync/synth/rig.h"
+#include "sync/synth/segments.h"
+#include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
 
@@ -54,16 +53,6 @@ struct ClipDatabase {
 // (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
 // met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
 ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
-
-// The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
-// (its set of joint names, as clips are matched) whose usable clips - index entries without error, with at least 2
-// planning beats and the rig's joint names - hold the most planning beats (ties: the rig met first in
-// index order), taken from its first clip in index order; the choice is described in skeleton_choice.
-// Clips whose entry failed, with fewer than 2 beats or other joint names are skipped with a warning
-// without being read; the others are read (motion::read_bvh) with their planning_beats (energy per beat
-// recomputed for them). Throws IoError / ParseError from reading, Error when no clip is usable.
-ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
-                                const motion::Skeleton* skeleton = nullptr);
 
 struct DanceOptions {
   PlanOptions plan;
@@ -97,49 +86,19 @@ struct DanceResult {
   double blend_window_s = 0.0;           // the widest of them (without transitions: blend_window_s)
   std::vector<double> junction_acceleration_ratio;  // per transition: peak / source p99 (see above)
   double worst_junction_ratio = 0.0;     // their max
+  double source_p99_acceleration = 0.0;  // the ratio's reference (junction_reference_p99 of the used clips)
+  double junction_window_s = 0.0;        // the ratio's window: half the widest blend window
   int replans = 0;                       // plans made again to meet the junction bound
   std::vector<std::string> warnings;     // e.g. the bound could not be met
   motion::Motion motion;                 // the dance, on database.skeleton
 };
 
-// Renders a plan (see above). Throws ParameterError for bad options.
-std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips, const DancePlan& plan,
-                                             const MusicBeats& music, const PlanOptions& options);
-motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
-                            const DanceOptions& options);
-
-// The blend window of each junction (one per transition), s: the longer of blend_window_s and
-// blend_window_beats local motion-beat periods (the output time one source beat takes at the junction:
-// the mean over the last step of the segment before and the first step of the one after; a 1:2 step's
-// period is two music beats, a 2:1 step's half of one), but at most 0.9 of the shorter of the two
-// segments' spans, so neighbouring windows never overlap. A window short against the motion's beat
-// period bends the pose difference of the junction into the interval after the junction beat (the mix
-// adds the pose difference times the weight's slope), which moves or erases the next accent; scaling it
-// with the period keeps that bend as gentle, relative to the beat, at every tempo.
-// Throws ParameterError for bad options.
-std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
-                                             const MusicBeats& music, const DanceOptions& options);
-
-// Output frame time and frame count covering [0, music end]: ceil(duration / dt) + 1 frames.
-double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options);
-int output_frame_count(const MusicBeats& music, double frame_time_s);
+// The source frame `segment` plays at output time output_s: its time map, clamped to the clip, rounded
+// to the clip's nearest frame.
+int source_frame_at(const RenderedSegment& segment, const motion::Motion& clip, double output_s);
 
 // All stages. Throws Error when there are too few usable beats, ParameterError for bad options.
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options = {});
-
-// The plan JSON: music, output, speed band, each segment (source clip, source frames and beats, music
-// beat span and times, speed ratios), each transition (junction beat and time, clips, cost), the
-// skipped clips' warnings, the output skeleton's choice, the junction blend windows, the junction bound
-// (acceleration ratio per junction, worst, re-plans), and `alignment_json` (alignment_to_json) when not empty.
-struct PlanJsonContext {
-  std::string music_path;
-  double music_tempo_bpm = 0.0;
-  std::string output_path;
-  std::uint64_t seed = 0;
-  std::string alignment_json;
-};
-std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context);
 
 // A short summary for the terminal: segments, beats covered, speed range, worst transition.
 std::string dance_summary(const DanceResult& result, const MusicBeats& music);

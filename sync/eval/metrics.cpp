@@ -1,4 +1,4 @@
-#include "sync/metrics.h"
+#include "sync/eval/metrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -85,46 +85,41 @@ Eigen::MatrixXd point_accelerations(const motion::PointMatrix& points, double fr
 }
 
 JunctionAcceleration measure_junction_acceleration(const motion::PointMatrix& points, double frame_time_s,
-                                                   const std::vector<double>& junction_times_s,
-                                                   double window_s) {
+                                                   const std::vector<double>& junction_times_s, double window_s,
+                                                   double source_p99) {
   if (!(window_s > 0.0))
     throw ParameterError("junction acceleration: window_s=" + std::to_string(window_s) + " must be > 0");
   const Eigen::MatrixXd accel = point_accelerations(points, frame_time_s);
   const Eigen::Index frames = accel.rows();
   JunctionAcceleration out;
   out.junction_times_s = junction_times_s;
-  std::vector<bool> in_window(static_cast<std::size_t>(frames), false);
+  out.window_s = window_s;
+  out.source_p99 = source_p99;
   for (double t : junction_times_s) {
     // Interior frames only: the end rows hold no second difference.
     const auto lo = static_cast<Eigen::Index>(std::ceil(seconds_to_frames(t - window_s, frame_time_s)));
     const auto hi = static_cast<Eigen::Index>(std::floor(seconds_to_frames(t + window_s, frame_time_s)));
     const Eigen::Index first = std::max<Eigen::Index>(lo, 1);
     const Eigen::Index last = std::min<Eigen::Index>(hi, frames - 2);
-    if (!std::isfinite(t) || first > last || accel.cols() == 0) {
-      out.peak_per_junction.push_back(kNaN);
-      continue;
+    double peak = kNaN;
+    if (std::isfinite(t) && first <= last && accel.cols() > 0) {
+      peak = 0.0;
+      for (Eigen::Index f = first; f <= last; ++f) peak = std::max(peak, accel.row(f).maxCoeff());
     }
-    double peak = 0.0;
-    for (Eigen::Index f = first; f <= last; ++f) {
-      peak = std::max(peak, accel.row(f).maxCoeff());
-      in_window[static_cast<std::size_t>(f)] = true;
-    }
+    const double ratio = source_p99 > 0.0 ? peak / source_p99 : 0.0;
     out.peak_per_junction.push_back(peak);
-    if (!(peak <= out.worst)) {
-      out.worst = peak;
+    out.ratio_per_junction.push_back(ratio);
+    if (std::isfinite(ratio) && (ratio > out.worst_ratio || !std::isfinite(out.worst_time_s))) {
+      out.worst_ratio = std::max(out.worst_ratio, ratio);
+      out.worst_peak = peak;
       out.worst_time_s = t;
     }
   }
-  std::vector<double> outside, all;
-  for (Eigen::Index f = 1; f + 1 < frames; ++f) {
-    for (Eigen::Index p = 0; p < accel.cols(); ++p) {
-      all.push_back(accel(f, p));
-      if (!in_window[static_cast<std::size_t>(f)]) outside.push_back(accel(f, p));
-    }
-  }
-  out.reference_p99 = percentile(outside.empty() ? all : outside, 99.0);
-  if (std::isfinite(out.worst) && out.reference_p99 > 0.0) out.worst_ratio = out.worst / out.reference_p99;
   return out;
+}
+
+double junction_reference_p99(std::vector<double> source_accelerations) {
+  return source_accelerations.empty() ? 0.0 : percentile(std::move(source_accelerations), 99.0);
 }
 
 namespace {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "sync/metrics.h"
+#include "sync/eval/metrics.h"
 
 using namespace cadence;
 using namespace cadence::sync;

@@ -6,7 +6,7 @@
 #include <map>
 
 #include "core/error.h"
-#include "sync/plan.h"
+#include "sync/synth/plan.h"
 
 using namespace cadence;
 using namespace cadence::sync;

@@ -14,8 +14,11 @@
 #include "motion/annotation.h"
 #include "motion/bvh.h"
 #include "motion/fk.h"
-#include "sync/alignment.h"
-#include "sync/dance.h"
+#include "sync/eval/alignment.h"
+#include "sync/io/clip_database.h"
+#include "sync/io/plan_file.h"
+#include "sync/synth/dance.h"
+#include "sync/synth/render.h"
 #include "test_support.h"
 
 using namespace cadence;

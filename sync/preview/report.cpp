@@ -1,4 +1,4 @@
-#include "sync/report.h"
+#include "sync/preview/report.h"
 
 #include <algorithm>
 #include <cctype>
@@ -16,12 +16,12 @@
 #include "core/beat_metrics.h"
 #include "core/error.h"
 #include "core/units.h"
-#include "sync/time_warp.h"
+#include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
 
 namespace detail {
-extern const char kReportTemplate[];  // sync/report_template.html, embedded at build time
+extern const char kReportTemplate[];  // sync/preview/report_template.html, embedded at build time
 }  // namespace detail
 
 namespace {
@@ -66,9 +66,6 @@ void validate(const ReportInput& input, const ReportOptions& options) {
                            std::to_string(input.point_parents[p]) + " must be -1 or a smaller index");
   if (!(input.body_height > 0.0))
     throw ParameterError("report: body_height=" + std::to_string(input.body_height) + " must be > 0");
-  if (!(options.junction_window_s > 0.0))
-    throw ParameterError("report: junction_window_s=" + std::to_string(options.junction_window_s) +
-                         " must be > 0");
   if (options.max_curve_points < 100)
     throw ParameterError("report: max_curve_points=" + std::to_string(options.max_curve_points) +
                          " must be >= 100");
@@ -187,13 +184,18 @@ json metrics_object(const ReportMetrics& m) {
                    {"speed_share_outside_band", m.speed.share_outside}};
     json peaks = json::array();
     for (double p : m.junctions.peak_per_junction) peaks.push_back(number_or_null(p));
-    out["junctions"] = {{"window_s", m.options.junction_window_s},
+    json ratios = json::array();
+    for (double r : m.junctions.ratio_per_junction) ratios.push_back(number_or_null(r));
+    out["junctions"] = {{"measured", "junction acceleration ratio: peak joint acceleration within +-window_s of "
+                                     "each junction / 99th percentile of the used source clips' joint accelerations"},
+                        {"window_s", m.junctions.window_s},
                         {"times_s", m.junctions.junction_times_s},
                         {"peak_acceleration_units_per_s2", std::move(peaks)},
-                        {"worst_acceleration_units_per_s2", number_or_null(m.junctions.worst)},
-                        {"worst_time_s", number_or_null(m.junctions.worst_time_s)},
-                        {"reference_p99_units_per_s2", number_or_null(m.junctions.reference_p99)},
-                        {"worst_over_reference_p99", number_or_null(m.junctions.worst_ratio)}};
+                        {"acceleration_ratio", std::move(ratios)},
+                        {"source_p99_units_per_s2", number_or_null(m.junctions.source_p99)},
+                        {"worst_ratio", m.junctions.worst_ratio},
+                        {"worst_acceleration_units_per_s2", number_or_null(m.junctions.worst_peak)},
+                        {"worst_time_s", number_or_null(m.junctions.worst_time_s)}};
   } else {
     out["plan"] = nullptr;
     out["junctions"] = nullptr;
@@ -270,14 +272,14 @@ std::vector<Row> metric_rows(const ReportMetrics& m) {
                         fixed(m.speed_band_min, 2) + " – " + fixed(m.speed_band_max, 2) + ", " +
                         percent(m.speed.share_outside) + " of spans outside"});
     const JunctionAcceleration& j = m.junctions;
-    rows.push_back({"", "Worst junction acceleration",
-                    std::isfinite(j.worst) ? fixed(j.worst, 0) + " u/s² at " + fixed(j.worst_time_s, 2) + " s (" +
-                                                 fixed(j.worst_ratio, 2) + "× p99)"
-                                           : "n/a",
-                    "peak |a| of any joint within ±" + fixed(m.options.junction_window_s, 2) +
-                        " s of a segment junction (a: second difference of world positions / dt², file units "
-                        "u per s²), against the 99th percentile p99 = " + fixed(j.reference_p99, 0) +
-                        " u/s² of all joints away from junctions"});
+    rows.push_back({"", "Worst junction acceleration ratio",
+                    std::isfinite(j.worst_time_s) ? fixed(j.worst_ratio, 2) + "× at " + fixed(j.worst_time_s, 2) +
+                                                        " s (" + fixed(j.worst_peak, 0) + " u/s²)"
+                                                  : "n/a",
+                    "peak |a| of any joint within ±" + fixed(j.window_s, 2) +
+                        " s of a junction's blend middle (a: second difference of world positions / dt², file units "
+                        "u per s²), over the 99th percentile p99 = " + fixed(j.source_p99, 0) +
+                        " u/s² of the used source clips' joint accelerations (the synthesizer's junction bound)"});
   }
   const FootSkate& f = m.foot_skate;
   const FootSkateOptions& fo = m.options.foot_skate;
@@ -359,9 +361,10 @@ ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptio
   m.speed_band_min = input.plan.band_min;
   m.speed_band_max = input.plan.band_max;
   m.segment_count = input.plan.segments.size();
-  std::vector<double> junctions;
-  for (std::size_t i = 1; i < input.plan.segments.size(); ++i) junctions.push_back(input.plan.segments[i].start_s);
-  m.junctions = measure_junction_acceleration(input.points, input.frame_time_s, junctions, options.junction_window_s);
+  const ReportJunctions& junctions = input.plan.junctions;
+  if (!junctions.junction_times_s.empty() && junctions.window_s > 0.0)
+    m.junctions = measure_junction_acceleration(input.points, input.frame_time_s, junctions.junction_times_s,
+                                                junctions.window_s, junctions.source_p99_acceleration);
   m.foot_skate = measure_foot_skate(input.points, input.frame_time_s, input.foot_points, input.up,
                                     input.body_height, options.foot_skate);
   return m;
@@ -388,9 +391,9 @@ std::string report_summary(const ReportMetrics& m) {
     out << "plan: " << m.segment_count << " segments, speed ratio " << fixed(m.speed.min_ratio, 3) << " - "
         << fixed(m.speed.max_ratio, 3) << " (band " << fixed(m.speed_band_min, 2) << " - "
         << fixed(m.speed_band_max, 2) << ")";
-    if (std::isfinite(m.junctions.worst))
-      out << ", worst junction acceleration " << fixed(m.junctions.worst, 0) << " u/s^2 at "
-          << fixed(m.junctions.worst_time_s, 2) << " s (" << fixed(m.junctions.worst_ratio, 2) << "x p99)";
+    if (std::isfinite(m.junctions.worst_time_s))
+      out << ", worst junction acceleration ratio " << fixed(m.junctions.worst_ratio, 2) << " at "
+          << fixed(m.junctions.worst_time_s, 2) << " s (peak joint acceleration / the source clips' p99)";
     out << "\n";
   }
   const FootSkate& f = m.foot_skate;
@@ -545,17 +548,12 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& mu
     const PlanSegment& planned = dance.plan.segments[i];
     const RenderedSegment& rendered = dance.segments[i];
     const BeatClip& clip = dance.database.clips.at(static_cast<std::size_t>(planned.clip));
-    const double clip_end_s = clip.motion.duration_s();
-    auto source_frame = [&](double output_s) {
-      const double source_s = std::clamp(map_time(rendered.map, output_s), 0.0, clip_end_s);
-      return static_cast<int>(std::lround(seconds_to_frames(source_s, clip.motion.frame_time_s)));
-    };
     ReportSegment seg;
     seg.clip = clip.name;
     seg.start_s = rendered.start_s;
     seg.end_s = rendered.end_s;
-    seg.source_first_frame = source_frame(rendered.start_s);
-    seg.source_last_frame = source_frame(rendered.end_s);
+    seg.source_first_frame = source_frame_at(rendered, clip.motion, rendered.start_s);
+    seg.source_last_frame = source_frame_at(rendered, clip.motion, rendered.end_s);
     if (!planned.music_beats.empty()) {
       seg.first_music_beat = planned.music_beats.front();
       seg.last_music_beat = planned.music_beats.back();
@@ -566,99 +564,9 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& mu
     for (std::size_t k = 0; k < planned.speed_ratios.size() && k + 1 < planned.music_beats.size(); ++k)
       out.speed.push_back({beat_time(planned.music_beats[k]), beat_time(planned.music_beats[k + 1]), planned.speed_ratios[k]});
   }
-  return out;
-}
-
-namespace {
-
-// Reading the plan JSON: every failure names the file and the field.
-struct PlanReader {
-  std::string path;
-  [[noreturn]] void fail(const std::string& field, const std::string& message) const {
-    throw ParseError(path, 0, field + ": " + message);
-  }
-  const json& member(const json& object, const std::string& key, const std::string& field) const {
-    if (!object.is_object()) fail(field, "expected an object");
-    const auto it = object.find(key);
-    if (it == object.end()) fail(field + "." + key, "missing");
-    return *it;
-  }
-  double number(const json& object, const std::string& key, const std::string& field) const {
-    const json& v = member(object, key, field);
-    if (v.is_null()) return kNaN;
-    if (!v.is_number()) fail(field + "." + key, "expected a number, found " + std::string(v.type_name()));
-    return v.get<double>();
-  }
-  int integer(const json& object, const std::string& key, const std::string& field) const {
-    const json& v = member(object, key, field);
-    if (!v.is_number_integer()) fail(field + "." + key, "expected an integer, found " + std::string(v.type_name()));
-    return v.get<int>();
-  }
-  std::vector<double> numbers(const json& object, const std::string& key, const std::string& field) const {
-    const json& v = member(object, key, field);
-    if (!v.is_array()) fail(field + "." + key, "expected an array");
-    std::vector<double> out;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_number()) fail(field + "." + key + "[" + std::to_string(i) + "]", "expected a number");
-      out.push_back(v[i].get<double>());
-    }
-    return out;
-  }
-};
-
-}  // namespace
-
-ReportPlan read_report_plan(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path.string() + ": cannot open the plan");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const PlanReader r{path.string()};
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Byte offset -> line for the message.
-    const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
-    const auto line = static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<long>(byte), '\n')) + 1;
-    throw ParseError(path.string(), line, std::string("not valid JSON: ") + e.what());
-  }
-  const json& schema = r.member(doc, "schema", "plan");
-  if (schema != "cadence-dance-plan") r.fail("schema", "expected \"cadence-dance-plan\"");
-  if (r.integer(doc, "schema_version", "plan") != 1) r.fail("schema_version", "expected 1");
-  ReportPlan out;
-  const std::vector<double> band = r.numbers(doc, "speed_band", "plan");
-  if (band.size() != 2 || !(band[0] > 0.0 && band[0] <= band[1])) r.fail("speed_band", "expected [min, max] with 0 < min <= max");
-  out.band_min = band[0];
-  out.band_max = band[1];
-  const json& segments = r.member(doc, "segments", "plan");
-  if (!segments.is_array()) r.fail("segments", "expected an array");
-  for (std::size_t i = 0; i < segments.size(); ++i) {
-    const std::string field = "segments[" + std::to_string(i) + "]";
-    const json& s = segments[i];
-    ReportSegment seg;
-    const json& clip = r.member(s, "clip", field);
-    if (!clip.is_string()) r.fail(field + ".clip", "expected a string");
-    seg.clip = clip.get<std::string>();
-    seg.source_first_frame = r.integer(s, "source_first_frame", field);
-    seg.source_last_frame = r.integer(s, "source_last_frame", field);
-    seg.first_music_beat = r.integer(s, "music_beat_first", field);
-    seg.last_music_beat = r.integer(s, "music_beat_last", field);
-    seg.start_s = r.number(s, "output_start_s", field);
-    seg.end_s = r.number(s, "output_end_s", field);
-    if (!(std::isfinite(seg.start_s) && std::isfinite(seg.end_s) && seg.start_s <= seg.end_s))
-      r.fail(field, "output_start_s must be <= output_end_s, both finite");
-    const std::vector<double> knots = r.numbers(s, "music_beat_times_s", field);
-    const std::vector<double> ratios = r.numbers(s, "speed_ratios", field);
-    if (!knots.empty() && ratios.size() + 1 != knots.size())
-      r.fail(field + ".speed_ratios", std::to_string(ratios.size()) + " ratios for " + std::to_string(knots.size()) +
-                                          " knots, expected one per knot interval");
-    for (std::size_t k = 0; k < ratios.size(); ++k) out.speed.push_back({knots[k], knots[k + 1], ratios[k]});
-    out.segments.push_back(seg);
-  }
-  const json& transitions = r.member(doc, "transitions", "plan");
-  if (!transitions.is_array()) r.fail("transitions", "expected an array");
-  for (std::size_t i = 0; i < transitions.size() && i + 1 < out.segments.size(); ++i)
-    out.segments[i + 1].transition_cost = r.number(transitions[i], "cost", "transitions[" + std::to_string(i) + "]");
+  out.junctions.junction_times_s = dance.junction_times_s;
+  out.junctions.window_s = dance.junction_window_s;
+  out.junctions.source_p99_acceleration = dance.source_p99_acceleration;
   return out;
 }
 

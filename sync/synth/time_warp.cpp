@@ -1,4 +1,4 @@
-#include "sync/time_warp.h"
+#include "sync/synth/time_warp.h"
 
 #include <algorithm>
 #include <array>

@@ -20,7 +20,7 @@
 #include <Eigen/Core>
 
 #include "motion/motion.h"
-#include "sync/blend.h"
+#include "sync/synth/blend.h"
 
 namespace cadence::sync {
 

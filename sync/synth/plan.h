@@ -48,7 +48,7 @@
 #include <string>
 #include <vector>
 
-#include "sync/segments.h"
+#include "sync/synth/segments.h"
 
 namespace cadence::sync {
 

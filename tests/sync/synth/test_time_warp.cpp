@@ -5,8 +5,8 @@
 
 #include "core/error.h"
 #include "motion/rotation.h"
-#include "sync/time_warp.h"
-#include "synthetic.h"
+#include "sync/synth/time_warp.h"
+#include "sync/synthetic.h"
 
 using namespace cadence;
 using namespace cadence::sync;

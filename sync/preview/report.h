@@ -23,8 +23,8 @@
 #include "motion/motion.h"
 #include "motion/motion_beats.h"
 #include "motion/skeleton.h"
-#include "sync/dance.h"
-#include "sync/metrics.h"
+#include "sync/synth/dance.h"
+#include "sync/eval/metrics.h"
 
 namespace cadence::sync {
 
@@ -55,12 +55,21 @@ struct SpeedSpan {
   double ratio = 1.0;
 };
 
+// The junctions of a dance and the reference of their acceleration ratio (sync/eval/metrics.h
+// measure_junction_acceleration), as the synthesizer measured its bound.
+struct ReportJunctions {
+  std::vector<double> junction_times_s;   // the middles of the junction blends
+  double window_s = 0.0;                  // ± window of the peak (half the widest blend window); 0: unknown
+  double source_p99_acceleration = kNaN;  // 99th percentile of the used source clips' joint accelerations
+};
+
 // What the report shows of a dance plan.
 struct ReportPlan {
   std::vector<ReportSegment> segments;    // in time order
   std::vector<SpeedSpan> speed;           // in time order
   double band_min = 0.8;                  // allowed speed-ratio band
   double band_max = 1.25;
+  ReportJunctions junctions;              // none: no junction metric
 };
 
 struct ReportInput {
@@ -98,7 +107,6 @@ struct ReportInput {
 struct ReportOptions {
   AlignmentOptions alignment;
   FootSkateOptions foot_skate;
-  double junction_window_s = 0.15;  // ± window around each junction for the peak acceleration, > 0
   int max_curve_points = 4000;      // drawn curves keep at most this many min/max buckets, >= 100
   double skeleton_fps = 30.0;       // stick-figure frames stored in the page (interpolated when drawn),
                                     // [1, 240]; never more than the motion's own rate
@@ -120,7 +128,7 @@ struct ReportMetrics {
   double speed_band_min = 0.0;
   double speed_band_max = 0.0;
   std::size_t segment_count = 0;
-  JunctionAcceleration junctions;    // at the starts of segments 2..n
+  JunctionAcceleration junctions;    // at the plan's junctions (empty without them)
   FootSkate foot_skate;
   ReportOptions options;             // the parameters used
 };
@@ -163,11 +171,6 @@ void write_report_html(const std::filesystem::path& path, const ReportInput& inp
 // every knot interval (source interval / music interval, as the planner bounds it) over that interval
 // of the music, and the planner's allowed band. `music` are the beats the dance was planned on.
 ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& music);
-
-// The same from a plan JSON written by `cadence dance` (schema "cadence-dance-plan", version 1).
-// Throws IoError when the file cannot be read, ParseError "plan.json: segments[2].output_start_s: ..."
-// naming the field for malformed content.
-ReportPlan read_report_plan(const std::filesystem::path& path);
 
 // `cadence dance --report`: re-detects the motion beats of the written dance `written` (the BVH read
 // back; ST-PCA and kinetic-velocity minima), takes the plan of `dance`, computes the metrics and writes the page atomically to report_path; the

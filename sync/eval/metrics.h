@@ -1,7 +1,6 @@
 // Alignment-report metrics that src/core/beat_metrics.h does not already provide: summaries of per-beat
 // offsets, the beat-alignment bundle of the report (share within ±tolerance, F-measure, the beat
-// alignment score in both published directions), speed-ratio range, peak joint acceleration around
-// segment junctions, and foot skate during ground contacts.
+// alignment score in both published directions), speed-ratio range, the junction acceleration ratio, and foot skate during ground contacts.
 //
 // Times in seconds, positions in the motion file's own length unit ("units"). Point matrices are
 // frames x (3 * points) world positions, as motion::forward_kinematics returns them.
@@ -79,21 +78,32 @@ SpeedRange measure_speed_range(const std::vector<double>& ratios, double band_mi
 // (frames x points, units/s²; the first and last rows are 0). Requires frame_time_s > 0.
 Eigen::MatrixXd point_accelerations(const motion::PointMatrix& points, double frame_time_s);
 
+// The junction acceleration ratio, the one junction metric (the synthesizer's bound, the alignment
+// check, the dance summary and the report all use this function): at each junction time (the middle of
+// its blend), the peak joint acceleration (point_accelerations, max over points and interior frames
+// within ±window_s), divided by the reference `source_p99`, the 99th percentile of the joint
+// accelerations of the source clips the dance used (junction_reference_p99). A ratio near 1 means the
+// junction moves no harder than the sources' hardest 1 %.
 struct JunctionAcceleration {
   std::vector<double> junction_times_s;  // as given
-  std::vector<double> peak_per_junction; // max over points and frames within ±window_s, units/s²
-  double worst = kNaN;                   // max of peak_per_junction
-  double worst_time_s = kNaN;            // the junction holding it
-  double reference_p99 = kNaN;           // 99th percentile of all point accelerations outside every
-                                         // junction window (all frames when the windows cover it all)
-  double worst_ratio = kNaN;             // worst / reference_p99
+  double window_s = 0.0;                 // as given
+  double source_p99 = kNaN;              // the reference, as given, units/s²
+  std::vector<double> peak_per_junction; // units/s²; NaN for a junction outside the clip
+  std::vector<double> ratio_per_junction;  // peak / source_p99 (0 when source_p99 is not > 0)
+  double worst_ratio = 0.0;              // max of the finite ratios; 0 without junctions
+  double worst_peak = kNaN;              // the peak of the junction holding it, units/s²
+  double worst_time_s = kNaN;            // that junction's time
 };
 
-// Throws ParameterError when frame_time_s or window_s is not > 0. Junctions outside the clip are skipped
-// (their peak is NaN).
+// Throws ParameterError when frame_time_s or window_s is not > 0.
 JunctionAcceleration measure_junction_acceleration(const motion::PointMatrix& points, double frame_time_s,
-                                                   const std::vector<double>& junction_times_s,
-                                                   double window_s = 0.15);
+                                                   const std::vector<double>& junction_times_s, double window_s,
+                                                   double source_p99);
+
+// The reference of the ratio: the 99th percentile (linear interpolation) of the source clips' joint
+// accelerations (every point, every interior frame; sync/eval/alignment.h source_accelerations), 0 when
+// there are none.
+double junction_reference_p99(std::vector<double> source_accelerations);
 
 struct FootSkateOptions {
   double contact_height_fraction = 0.03;   // contact when height above the floor < this * body height, > 0

@@ -4,8 +4,8 @@
 
 #include "motion/fk.h"
 #include "motion/rotation.h"
-#include "sync/blend.h"
-#include "synthetic.h"
+#include "sync/synth/blend.h"
+#include "sync/synthetic.h"
 
 using namespace cadence;
 using namespace cadence::sync;

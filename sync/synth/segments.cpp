@@ -1,4 +1,4 @@
-#include "sync/segments.h"
+#include "sync/synth/segments.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "sync/blend.h"
+#include "sync/synth/blend.h"
 
 #include <algorithm>
 #include <cmath>

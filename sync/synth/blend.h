@@ -21,7 +21,7 @@
 #include "motion/fk.h"
 #include "motion/motion.h"
 #include "motion/skeleton.h"
-#include "sync/time_warp.h"
+#include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
 

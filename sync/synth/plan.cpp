@@ -1,4 +1,4 @@
-#include "sync/plan.h"
+#include "sync/synth/plan.h"
 
 #include <algorithm>
 #include <cmath>

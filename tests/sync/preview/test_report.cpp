@@ -10,8 +10,8 @@
 
 #include "core/error.h"
 #include "motion/bvh.h"
-#include "sync/report.h"
-#include "synthetic.h"
+#include "sync/preview/report.h"
+#include "sync/synthetic.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -68,6 +68,7 @@ ReportInput synthetic_input(double seconds = 8.0, double fps = 120.0) {
   in.plan_label = "plan.json";
   in.plan.segments = {{"walk.bvh", 10, 490, 0.0, 4.0, 0, 7, kNaN}, {"dance </script> <!--.bvh", 0, 480, 4.0, seconds, 8, 15, 0.12}};
   in.plan.speed = {{0.0, 4.0, 0.95}, {4.0, seconds, 1.1}};
+  in.plan.junctions = {{4.0}, 0.15, 1.0};
   return in;
 }
 
@@ -102,6 +103,10 @@ TEST_CASE("report metrics of a synthetic dance", "[sync][report]") {
   CHECK(m.speed.max_ratio == Approx(1.1));
   REQUIRE(m.junctions.junction_times_s.size() == 1);
   CHECK(m.junctions.junction_times_s[0] == Approx(4.0));
+  // The ratio's reference is the plan's (the source clips' p99), not the previewed motion's.
+  REQUIRE(m.junctions.ratio_per_junction.size() == 1);
+  CHECK(m.junctions.source_p99 == 1.0);
+  CHECK(m.junctions.worst_ratio == Approx(m.junctions.peak_per_junction[0]));
   CHECK(m.foot_skate.mean_speed == Approx(0.1).epsilon(1e-6));
   CHECK(m.foot_skate.contact_share == Approx(1.0));
 
@@ -112,6 +117,7 @@ TEST_CASE("report metrics of a synthetic dance", "[sync][report]") {
   CHECK(j["music"]["beat_count"].get<int>() == 16);
   CHECK(j["plan"]["speed_ratio_max"].get<double>() == Approx(1.1));
   CHECK(j["junctions"]["window_s"].get<double>() == Approx(0.15));
+  CHECK(j["junctions"]["worst_ratio"].get<double>() == Approx(m.junctions.worst_ratio));
   CHECK(j["foot_skate"]["mean_speed_units_per_s"].get<double>() == Approx(0.1).epsilon(1e-6));
 
   const std::string summary = report_summary(m);
@@ -279,49 +285,6 @@ TEST_CASE("make_report_input takes points, parents, feet and curves from the lib
   const ReportInput alone = make_report_input(mo, beats, nullptr, nullptr);
   CHECK_FALSE(alone.has_music);
   CHECK(compute_report_metrics(alone).foot_skate.foot_points.size() == 3);
-}
-
-TEST_CASE("read_report_plan reads the plan JSON of cadence dance", "[sync][report]") {
-  cadence::test::TempDir dir;
-  const json plan = {
-      {"schema", "cadence-dance-plan"},
-      {"schema_version", 1},
-      {"speed_band", {0.8, 1.25}},
-      {"segments",
-       {{{"clip", "a.bvh"}, {"source_first_frame", 0}, {"source_last_frame", 240}, {"music_beat_first", 0},
-         {"music_beat_last", 2}, {"output_start_s", 0.0}, {"output_end_s", 1.25},
-         {"music_beat_times_s", {0.25, 0.75, 1.25}}, {"speed_ratios", {0.9, 1.2}}},
-        {{"clip", "b.bvh"}, {"source_first_frame", 30}, {"source_last_frame", 200}, {"music_beat_first", 2},
-         {"music_beat_last", 3}, {"output_start_s", 1.25}, {"output_end_s", 2.0},
-         {"music_beat_times_s", {1.25, 1.75}}, {"speed_ratios", {1.0}}}}},
-      {"transitions", {{{"music_beat", 2}, {"cost", 0.3}}}}};
-  const auto path = dir / "plan.json";
-  { std::ofstream(path) << plan.dump(2); }
-  const ReportPlan p = read_report_plan(path);
-  REQUIRE(p.segments.size() == 2);
-  CHECK(p.segments[1].clip == "b.bvh");
-  CHECK(p.segments[1].source_first_frame == 30);
-  CHECK(p.segments[1].first_music_beat == 2);
-  CHECK(std::isnan(p.segments[0].transition_cost));
-  CHECK(p.segments[1].transition_cost == Approx(0.3));
-  REQUIRE(p.speed.size() == 3);
-  CHECK(p.speed[1].start_s == Approx(0.75));
-  CHECK(p.speed[1].end_s == Approx(1.25));
-  CHECK(p.speed[1].ratio == Approx(1.2));
-  CHECK(p.band_max == Approx(1.25));
-
-  json bad = plan;
-  bad["segments"][1]["output_start_s"] = "soon";
-  { std::ofstream(path) << bad.dump(); }
-  REQUIRE_THROWS_AS(read_report_plan(path), ParseError);
-  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("plan.json: segments[1].output_start_s: expected a number"));
-  bad = plan;
-  bad["segments"][0]["speed_ratios"] = {0.9};
-  { std::ofstream(path) << bad.dump(); }
-  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("segments[0].speed_ratios: 1 ratios for 3 knots"));
-  { std::ofstream(path) << "{\n  \"schema\": \"cadence-dance-plan\",\n  oops\n}\n"; }
-  REQUIRE_THROWS_WITH(read_report_plan(path), Contains("plan.json:3: not valid JSON"));
-  REQUIRE_THROWS_AS(read_report_plan(dir / "missing.json"), IoError);
 }
 
 TEST_CASE("the report names the ST-PCA window the detector used", "[sync][report]") {

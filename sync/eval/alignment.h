@@ -14,7 +14,7 @@
 // alignment score in both directions with sigma_s (over music beats: Bailando's direction; over motion
 // beats: AIST++'s). Plus the speed-ratio range (per beat interval and instantaneous), and each
 // junction's peak joint acceleration (max over points within ±junction_window_s) against the 99th
-// percentile of the source clips' joint accelerations (sync/metrics.h definitions).
+// percentile of the source clips' joint accelerations (sync/eval/metrics.h definitions).
 #pragma once
 
 #include <string>
@@ -22,7 +22,7 @@
 
 #include "motion/motion.h"
 #include "motion/motion_beats.h"
-#include "sync/metrics.h"
+#include "sync/eval/metrics.h"
 
 namespace cadence::sync {
 
@@ -38,7 +38,7 @@ struct AlignmentCheckOptions {
 struct DetectorCheck {
   std::string method;                // "stpca" or "velocity"
   std::vector<double> motion_beats_s;
-  BeatAlignment alignment;           // offsets, share_matched, F, both scores (sync/metrics.h)
+  BeatAlignment alignment;           // offsets, share_matched, F, both scores (sync/eval/metrics.h)
   double chance_share = 0.0;         // mean share against the shifted music beats
   double above_chance = 0.0;         // share_matched - chance_share
   double grid_share = 0.0;           // stpca: share for the grid-agreeing beats (beat_times_s) only

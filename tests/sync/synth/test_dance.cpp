@@ -11,9 +11,12 @@
 #include "motion/bvh.h"
 #include "motion/motion_beats.h"
 #include "motion/rotation.h"
-#include "sync/alignment.h"
-#include "sync/dance.h"
-#include "synthetic.h"
+#include "sync/eval/alignment.h"
+#include "sync/io/clip_database.h"
+#include "sync/io/plan_file.h"
+#include "sync/synth/dance.h"
+#include "sync/synth/render.h"
+#include "sync/synthetic.h"
 #include "test_support.h"
 
 using namespace cadence;

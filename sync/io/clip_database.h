@@ -1,0 +1,23 @@
+// Loading a motion database from disk for the synthesizer: the clips of an annotated directory,
+// chosen from the index before they are read.
+#pragma once
+
+#include <filesystem>
+
+#include "motion/annotation.h"
+#include "motion/skeleton.h"
+#include "sync/synth/dance.h"
+
+namespace cadence::sync {
+
+// The usable clips of an annotated directory. The output skeleton is `skeleton`, or when null the rig
+// (its set of joint names, as clips are matched) whose usable clips - index entries without error, with at least 2
+// planning beats and the rig's joint names - hold the most planning beats (ties: the rig met first in
+// index order), taken from its first clip in index order; the choice is described in skeleton_choice.
+// Clips whose entry failed, with fewer than 2 beats or other joint names are skipped with a warning
+// without being read; the others are read (motion::read_bvh) with their planning_beats (energy per beat
+// recomputed for them). Throws IoError / ParseError from reading, Error when no clip is usable.
+ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
+                                const motion::Skeleton* skeleton = nullptr);
+
+}  // namespace cadence::sync

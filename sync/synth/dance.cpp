@@ -1,0 +1,237 @@
+#include "sync/synth/dance.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "motion/fk.h"
+#include "motion/skeleton.h"
+#include "sync/eval/alignment.h"
+#include "sync/eval/metrics.h"
+#include "sync/synth/blend.h"
+#include "sync/synth/render.h"
+
+namespace cadence::sync {
+
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton) {
+  ClipDatabase db;
+  std::string reference_name;
+  if (skeleton != nullptr) {
+    db.skeleton = *skeleton;
+    reference_name = "the --skeleton file";
+  } else {
+    std::vector<std::string> keys;
+    std::vector<std::size_t> beat_counts;
+    for (const ClipInput& in : inputs) {
+      keys.push_back(rig_key(in.motion.skeleton.names));
+      beat_counts.push_back(in.beat_times_s.size());
+    }
+    const RigChoice choice = rig_with_most_beats(keys, beat_counts);
+    if (choice.clip < inputs.size()) {
+      db.skeleton = inputs[choice.clip].motion.skeleton;
+      reference_name = inputs[choice.clip].name;
+    }
+  }
+  for (ClipInput& in : inputs) {
+    if (in.beat_times_s.size() < kMinClipBeats) {
+      db.warnings.push_back(too_few_beats_warning(in.name, in.beat_times_s.size()));
+      continue;
+    }
+    if (reference_name.empty()) continue;
+    std::optional<motion::Motion> retargeted = retarget_by_name(in.motion, db.skeleton);
+    if (!retargeted) {
+      db.warnings.push_back(other_rig_warning(in.name, reference_name));
+      continue;
+    }
+    BeatClip clip{std::move(in.name), repair_rotation_glitches(*retargeted), std::move(in.beat_times_s),
+                  std::move(in.energy_per_beat)};
+    clip.beat_confidence = in.beat_confidence;
+    if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
+    db.clips.push_back(std::move(clip));
+  }
+  if (db.clips.empty())
+    throw Error("no usable clips: the database has no clip with at least 2 motion beats" +
+                std::string(skeleton != nullptr ? " whose joint names match the --skeleton file" : ""));
+  // The up axis of the animation, by vote over the usable clips (ties: the first clip's): many rigs stand
+  // Y-up at rest and are turned Z-up by their root channels (the shared 22-joint refits), so the rest
+  // pose's axis would turn segments about a horizontal axis and make the character climb. The body
+  // height is the rest pose's extent along the rest pose's own up axis.
+  std::array<int, 3> votes{};
+  motion::Axis first_up = motion::Axis::Y;
+  for (std::size_t c = 0; c < db.clips.size(); ++c) {
+    const motion::Axis up = motion::guess_world_up_axis(db.clips[c].motion);
+    if (c == 0) first_up = up;
+    ++votes[static_cast<std::size_t>(up)];
+  }
+  db.up = first_up;
+  for (int a = 0; a < 3; ++a)
+    if (votes[static_cast<std::size_t>(a)] > votes[static_cast<std::size_t>(db.up)]) db.up = static_cast<motion::Axis>(a);
+  db.body_height = motion::rest_height(db.skeleton, motion::guess_up_axis(db.skeleton));
+  if (!(db.body_height > 0.0)) db.body_height = 1.0;
+  return db;
+}
+
+namespace {
+
+std::vector<int> used_clips(const DancePlan& plan) {
+  std::vector<int> clips;
+  for (const PlanSegment& seg : plan.segments) clips.push_back(seg.clip);
+  return clips;
+}
+
+}  // namespace
+
+int source_frame_at(const RenderedSegment& segment, const motion::Motion& clip, double output_s) {
+  const double source_s = std::clamp(map_time(segment.map, output_s), 0.0, clip.duration_s());
+  return static_cast<int>(std::lround(seconds_to_frames(source_s, clip.frame_time_s)));
+}
+
+DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options) {
+  if (!(options.max_junction_acceleration_ratio >= 0.0) || options.max_replans < 0)
+    throw ParameterError("dance: max_junction_acceleration_ratio must be >= 0 and max_replans >= 0");
+  const GroundFrame ground = ground_frame(database.up);
+  std::vector<BeatFeatures> features;
+  features.reserve(database.clips.size());
+  for (const BeatClip& clip : database.clips)
+    features.push_back(compute_beat_features(clip, ground, database.body_height, options.features));
+  BeatGraph graph = build_beat_graph(database.clips, features, options.plan);
+
+  // The source side of the junction bound: every point acceleration of each clip a plan uses (cached).
+  std::map<int, std::vector<double>> accelerations;
+  auto source_p99 = [&](const DancePlan& plan) {
+    std::vector<double> values;
+    const std::vector<int> used = used_clips(plan);
+    for (int c : std::set<int>(used.begin(), used.end())) {
+      auto it = accelerations.find(c);
+      if (it == accelerations.end())
+        it = accelerations.emplace(c, source_accelerations(database.clips[static_cast<std::size_t>(c)].motion)).first;
+      values.insert(values.end(), it->second.begin(), it->second.end());
+    }
+    return junction_reference_p99(std::move(values));
+  };
+
+  DanceResult best;
+  bool have_best = false;
+  auto finish = [&](DanceResult result) {
+    result.graph = std::move(graph);
+    result.database = std::move(database);
+    return result;
+  };
+  for (int attempt = 0;; ++attempt) {
+    DanceResult result;
+    try {
+      result.plan = plan_dance(graph, music, options.plan);
+    } catch (const ParameterError&) {
+      throw;
+    } catch (const Error& e) {
+      if (!have_best) throw;
+      // The removed jumps were the last way through: keep the best plan found.
+      best.warnings.push_back("junction bound not met: no plan remains without the offending jumps of " +
+                              std::to_string(attempt) + " plans (" + e.what() + "); kept the best plan");
+      return finish(std::move(best));
+    }
+    result.segments = render_segments(database.clips, result.plan, music, options.plan);
+    result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
+    result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
+    for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
+    for (std::size_t i = 1; i < result.segments.size(); ++i)
+      result.junction_times_s.push_back(result.segments[i].start_s + 0.5 * result.blend_windows_s[i - 1]);
+    result.motion = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+    result.replans = attempt;
+
+    // The junction acceleration ratio (sync/eval/metrics.h), as the alignment check measures it on the
+    // written BVH.
+    std::vector<std::size_t> offending;
+    result.junction_window_s = 0.5 * result.blend_window_s;
+    result.source_p99_acceleration = source_p99(result.plan);
+    if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
+      const JunctionAcceleration j =
+          measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
+                                        result.junction_times_s, result.junction_window_s, result.source_p99_acceleration);
+      result.junction_acceleration_ratio = j.ratio_per_junction;
+      result.worst_junction_ratio = j.worst_ratio;
+      for (std::size_t k = 0; k < j.ratio_per_junction.size(); ++k)
+        if (options.max_junction_acceleration_ratio > 0.0 && j.ratio_per_junction[k] > options.max_junction_acceleration_ratio)
+          offending.push_back(k);
+    }
+    const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
+    if (offending.empty() || attempt >= options.max_replans) {
+      if (!offending.empty()) {
+        if (!better) {
+          best.replans = attempt;
+          result = std::move(best);
+        }
+        std::ostringstream msg;
+        msg << std::fixed << std::setprecision(2) << "junction bound not met after " << attempt
+            << " re-plans: worst junction " << result.worst_junction_ratio << "x the source p99 acceleration (bound "
+            << options.max_junction_acceleration_ratio << "x)";
+        result.warnings.push_back(msg.str());
+      }
+      return finish(std::move(result));
+    }
+    // Take the offending jumps out of the graph and plan again.
+    for (std::size_t k : offending) {
+      const PlanSegment& from = result.plan.segments[k];
+      const PlanSegment& to = result.plan.segments[k + 1];
+      const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
+      const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
+      std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(s)];
+      jumps.erase(std::remove_if(jumps.begin(), jumps.end(), [t](const BeatGraph::Jump& x) { return x.target == t; }),
+                  jumps.end());
+    }
+    if (better) {
+      best = std::move(result);
+      have_best = true;
+    }
+  }
+}
+
+std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  std::set<int> used;
+  int covered = 0;
+  for (const PlanSegment& seg : result.plan.segments) {
+    used.insert(seg.clip);
+    covered += seg.music_beats.back() - seg.music_beats.front();
+    for (double r : seg.speed_ratios) {
+      lo = std::min(lo, r);
+      hi = std::max(hi, r);
+    }
+  }
+  double worst = 0.0;
+  int worst_beat = -1;
+  for (const PlanTransition& t : result.plan.transitions)
+    if (t.cost > worst) {
+      worst = t.cost;
+      worst_beat = t.music_beat;
+    }
+  s << "dance: " << result.plan.segments.size() << " segments from " << used.size() << " of "
+    << result.database.clips.size() << " usable clips, " << covered << " of "
+    << (music.beat_times_s.size() - 1) << " music beat intervals covered, "
+    << result.motion.frame_count() << " frames at " << std::setprecision(1) << result.motion.fps() << " fps ("
+    << std::setprecision(2) << result.motion.duration_s() << " s)\n";
+  s << "speed ratio " << lo << "-" << hi << " (band " << result.plan.min_speed_ratio << "-" << result.plan.max_speed_ratio
+    << "), " << result.plan.transitions.size() << " transitions";
+  if (worst_beat >= 0)
+    s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
+      << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
+  s << "\n";
+  if (!result.plan.transitions.empty())
+    s << "worst junction acceleration ratio " << result.worst_junction_ratio << " (peak joint acceleration / the source clips' p99) after " << result.replans
+      << (result.replans == 1 ? " re-plan" : " re-plans") << "; blend windows " << std::setprecision(2)
+      << *std::min_element(result.blend_windows_s.begin(), result.blend_windows_s.end()) << "-" << result.blend_window_s
+      << " s\n";
+  return s.str();
+}
+
+}  // namespace cadence::sync
