@@ -332,7 +332,9 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
     }
   }
 
-  // Best final state, then backtrack knots.
+  // Best final state, then backtrack knots. Not core/numerics.h backtrack(): the chain alternates two
+  // kinds of predecessor (d_pred, a step within a segment, coded with its move; e_from, a jump into a
+  // segment), and the knots record which.
   const std::vector<double>& last = D[static_cast<std::size_t>((beats - 1) % 3)];
   int best = -1;
   double best_cost = kInf;

@@ -94,7 +94,7 @@ TEST_CASE("speed range counts samples outside the band", "[sync][metrics]") {
   CHECK(std::isnan(none.min_ratio));
 }
 
-TEST_CASE("junction acceleration finds a velocity step and compares it with the p99 elsewhere",
+TEST_CASE("junction acceleration ratio finds a velocity step and divides it by the source p99",
           "[sync][metrics]") {
   // Point 0 moves along X at 1 unit/s, then at 3 units/s from frame 50: at frame 50 the second difference
   // is (3 - 1) * dt, i.e. an acceleration of 2 / dt. Point 1 accelerates uniformly at 4 units/s² along Y.
@@ -112,16 +112,25 @@ TEST_CASE("junction acceleration finds a velocity step and compares it with the 
   CHECK(a(20, 1) == Approx(4.0));
   CHECK(a(0, 1) == 0.0);  // no second difference at the ends
 
-  const JunctionAcceleration j = measure_junction_acceleration(p, dt, {0.5, 5.0}, 0.05);
+  // The reference: the p99 of the sources' accelerations (here those of the same points, all 4 or 0).
+  std::vector<double> source_values;
+  for (int f = 1; f + 1 < frames; ++f) source_values.push_back(a(f, 1));
+  const double p99 = junction_reference_p99(source_values);
+  CHECK(p99 == Approx(4.0));
+  CHECK(junction_reference_p99({}) == 0.0);
+  const JunctionAcceleration j = measure_junction_acceleration(p, dt, {0.5, 5.0}, 0.05, p99);
   REQUIRE(j.peak_per_junction.size() == 2);
   CHECK(j.peak_per_junction[0] == Approx(2.0 / dt));
   CHECK(std::isnan(j.peak_per_junction[1]));  // outside the clip
-  CHECK(j.worst == Approx(200.0));
-  CHECK(j.worst_time_s == Approx(0.5));
-  // Away from the junction window, point 0 has no acceleration and point 1 has 4: p99 of {0..., 4...}.
-  CHECK(j.reference_p99 == Approx(4.0));
+  REQUIRE(j.ratio_per_junction.size() == 2);
+  CHECK(j.ratio_per_junction[0] == Approx(50.0));
+  CHECK(std::isnan(j.ratio_per_junction[1]));
   CHECK(j.worst_ratio == Approx(50.0));
-  REQUIRE_THROWS_WITH(measure_junction_acceleration(p, dt, {0.5}, 0.0), Contains("window_s"));
+  CHECK(j.worst_peak == Approx(200.0));
+  CHECK(j.worst_time_s == Approx(0.5));
+  // Without a reference the ratios are 0, as the synthesizer's bound then checks nothing.
+  CHECK(measure_junction_acceleration(p, dt, {0.5}, 0.05, 0.0).worst_ratio == 0.0);
+  REQUIRE_THROWS_WITH(measure_junction_acceleration(p, dt, {0.5}, 0.0, p99), Contains("window_s"));
   REQUIRE_THROWS_WITH(point_accelerations(p, 0.0), Contains("frame_time_s"));
 }
 
