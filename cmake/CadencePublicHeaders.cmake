@@ -8,7 +8,8 @@
 function(cadence_public_headers target dir)
   install(FILES ${ARGN} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/${dir})
   foreach(header IN LISTS ARGN)
-    set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADERS "${dir}/${header}")
+    get_filename_component(name ${header} NAME)  # installed flat into dir
+    set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADERS "${dir}/${name}")
     set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADER_TARGETS "${target}")
   endforeach()
 endfunction()
