@@ -39,11 +39,6 @@ add_subdirectory(src/core)
 add_subdirectory(motion)
 add_subdirectory(audio)
 add_subdirectory(sync)
-# audio/ installs its own headers (audio/CMakeLists.txt); they are listed here for the header check and
-# the install test until audio/CMakeLists.txt calls cadence_public_headers itself.
-set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADERS
-  audio/audio_file.h audio/stft.h audio/onset.h audio/tempo.h audio/beats.h audio/analyze.h)
-set_property(GLOBAL APPEND PROPERTY CADENCE_PUBLIC_HEADER_TARGETS cadence_audio)
 add_subdirectory(src/cli)
 add_subdirectory(bench)
 if(CADENCE_FUZZ)

@@ -17,5 +17,4 @@ target_link_libraries(cadence_audio
   PRIVATE PkgConfig::SNDFILE kissfft::kissfft-float cadence_warnings)
 set_target_properties(cadence_audio PROPERTIES EXPORT_NAME audio POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_audio EXPORT cadenceTargets)
-install(FILES audio_file.h stft.h onset.h tempo.h beats.h analyze.h
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/audio)
+cadence_public_headers(cadence_audio audio audio_file.h stft.h onset.h tempo.h beats.h analyze.h)
