@@ -1,5 +1,6 @@
 #include "motion/bvh.h"
 
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -32,6 +33,53 @@ std::string quote(std::string_view token) {
   return out + "'";
 }
 
+inline bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
+
+// The leading decimal digits (at most 8) of the 8 bytes at p: returns how many, their value in
+// out_value. SWAR (one 64-bit word for 8 characters; the digit test and the conversion of Lemire's
+// fast_float, parse_eight_digits_unrolled), little-endian byte order.
+inline int eight_digits(const char* p, std::uint64_t& out_value) {
+  constexpr std::uint64_t kHigh = 0xF0F0F0F0F0F0F0F0ull, kZeros = 0x3030303030303030ull;
+  std::uint64_t x = 0;
+  std::memcpy(&x, p, 8);
+  // A byte is a digit when its high nibble is 3 and adding 6 keeps it 3; a carry out of a byte only
+  // reaches bytes after the first non-digit, which are discarded.
+  const std::uint64_t bad = ((x & kHigh) ^ kZeros) | (((x + 0x0606060606060606ull) & kHigh) ^ kZeros);
+  const int n = bad == 0 ? 8 : std::countr_zero(bad) / 8;
+  if (n == 0) {
+    out_value = 0;
+    return 0;
+  }
+  // Subtracting '0' borrows only out of non-digit bytes, i.e. into discarded ones; the shift drops them
+  // and leaves leading zeros in front of the n digits.
+  std::uint64_t v = (x - kZeros) << (8 * (8 - n));
+  v = v * 10 + (v >> 8);
+  v = (((v & 0x000000FF000000FFull) * (100 + (1000000ull << 32))) +
+       (((v >> 16) & 0x000000FF000000FFull) * (1 + (10000ull << 32)))) >> 32;
+  out_value = v;
+  return n;
+}
+
+// Appends the run of digits at q to mantissa (mantissa * 10^count + value; wraps past 19 digits, which
+// the caller rejects by count); returns its end.
+inline const char* consume_digits(const char* q, const char* end, std::uint64_t& mantissa) {
+  static constexpr std::uint64_t kPowers[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
+  if constexpr (std::endian::native == std::endian::little) {
+    while (end - q >= 8) {
+      std::uint64_t value = 0;
+      const int n = eight_digits(q, value);
+      mantissa = mantissa * kPowers[n] + value;
+      q += n;
+      if (n < 8) return q;
+    }
+  }
+  while (q < end && is_digit(*q)) {
+    mantissa = 10 * mantissa + static_cast<unsigned>(*q - '0');
+    ++q;
+  }
+  return q;
+}
+
 // Exact fast path for the numbers BVH exporters write: -?DIGITS(.DIGITS)? followed by whitespace or
 // the end, with a mantissa m < 2^53 and at most 22 decimals. Then m and 10^decimals are both exact
 // doubles and one IEEE division rounds m / 10^decimals correctly (Clinger 1990), so the value is
@@ -47,7 +95,7 @@ const char* read_plain_decimal(const char* p, const char* end, double& out_value
   if (negative) ++p;
   std::uint64_t mantissa = 0;
   const char* q = p;
-  while (q < end && static_cast<unsigned char>(*q - '0') < 10) {
+  while (q < end && is_digit(*q)) {  // integer parts are short: a plain loop beats the 8-byte word
     mantissa = 10 * mantissa + static_cast<unsigned>(*q - '0');
     ++q;
   }
@@ -56,10 +104,7 @@ const char* read_plain_decimal(const char* p, const char* end, double& out_value
   int decimals = 0;
   if (q < end && *q == '.') {
     const char* fraction = ++q;
-    while (q < end && static_cast<unsigned char>(*q - '0') < 10) {
-      mantissa = 10 * mantissa + static_cast<unsigned>(*q - '0');
-      ++q;
-    }
+    q = consume_digits(q, end, mantissa);
     decimals = static_cast<int>(q - fraction);
     if (decimals == 0) return nullptr;
     digits += decimals;
