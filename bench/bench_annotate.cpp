@@ -1,24 +1,26 @@
-// Throughput of motion-beat annotation (not a test): the per-stage breakdown on each clip (BVH parse,
-// FK + heading removal, ST-PCA beats) in CPU time of one thread, and `annotate_directory` end to end
-// (read + hash + parse + FK + ST-PCA + index) on a database of copies of the clips, on one core and on
-// all cores (wall time), with the peak resident memory. Figures are medians of repeated runs.
+// Throughput of motion-beat annotation on a database (not a test). Three parts:
+//  1. stages: every clip through each stage of `annotate` on one thread, CPU time per stage summed over
+//     the clips (read, content hash, BVH parse, FK + heading removal, ST-PCA beats, the index's JSON);
+//  2. floor: reading and parsing every file alone (no analysis), 1 and 2 threads: the least annotate
+//     can cost;
+//  3. annotate_directory end to end (from the files, no re-use, the index written to a temporary file),
+//     1 and 2 threads: wall, CPU, frames/s, and the 1 -> 2 thread ratio.
+// Wall figures depend on what else the machine runs; CPU time per stage does not (much).
 //
-//   bench_annotate [--repeats N] [--mb SIZE] [DIR]
-// DIR defaults to ../shared/data/bvh beside the repository, else examples/db. --mb: database size to
-// build by copying DIR's clips into a temporary directory (default 300; 0 skips the end-to-end part).
-#include <sys/resource.h>
-
+//   bench_annotate [--repeats N] [--skip-stages] [--annotate-only] [DIR]
+// DIR: the database (bench/make_bench_db writes one; default ../shared/data/bvh beside the repository,
+// else examples/db). --annotate-only runs part 3 with 2 threads once, so the peak RSS printed is that of
+// annotate alone (the figure docs/annotate-performance.md quotes for 200 and 2000 files).
 #include <algorithm>
-#include <chrono>
+#include <atomic>
 #include <cstdio>
-#include <ctime>
+#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <random>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include "motion/annotation.h"
 #include "motion/bvh.h"
@@ -30,125 +32,190 @@ namespace {
 using cadence::bench::median;
 using cadence::bench::peak_rss_mb;
 using cadence::bench::process_cpu_seconds;
-using cadence::bench::slurp;
 using cadence::bench::thread_cpu_seconds;
 using cadence::bench::wall_seconds;
-
 namespace fs = std::filesystem;
+namespace cm = cadence::motion;
 
 volatile double g_sink = 0.0;
+
+std::vector<fs::path> list_bvh(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file() && entry.path().extension() == ".bvh") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+struct Stages {
+  double read = 0, hash = 0, parse = 0, fk = 0, stpca = 0, json = 0;
+  double total() const { return read + hash + parse + fk + stpca + json; }
+};
+
+// One pass of every stage over every file, one thread; frames and bytes counted on the way.
+Stages run_stages(const std::vector<fs::path>& files, double& out_frames, double& out_bytes) {
+  Stages s;
+  std::string bytes;
+  cm::MotionIndex index;
+  out_frames = out_bytes = 0;
+  for (const fs::path& file : files) {
+    double t0 = thread_cpu_seconds();
+    cm::read_file_bytes(file, bytes);
+    double t1 = thread_cpu_seconds();
+    const std::string hash = cm::content_hash(bytes);
+    double t2 = thread_cpu_seconds();
+    const cm::Motion motion = cm::parse_bvh(bytes, file.string());
+    double t3 = thread_cpu_seconds();
+    const cm::PointMatrix points = cm::motion_beat_points(motion);
+    double t4 = thread_cpu_seconds();
+    const cm::MotionBeats beats = cm::detect_motion_beats_from_points(points, motion.frame_time_s);
+    double t5 = thread_cpu_seconds();
+    cm::ClipAnnotation clip = cm::describe_clip(motion, beats);
+    clip.content_hash = hash;
+    clip.path = file.string();
+    index.clips.push_back(std::move(clip));
+    s.read += t1 - t0;
+    s.hash += t2 - t1;
+    s.parse += t3 - t2;
+    s.fk += t4 - t3;
+    s.stpca += t5 - t4;
+    out_frames += motion.frame_count();
+    out_bytes += static_cast<double>(bytes.size());
+  }
+  const double t0 = thread_cpu_seconds();
+  const std::string json = cm::index_to_json(index);
+  s.json = thread_cpu_seconds() - t0;
+  g_sink = g_sink + static_cast<double>(json.size());
+  return s;
+}
+
+// Reads and parses every file with `jobs` threads (largest first); returns the wall time.
+double read_and_parse(const std::vector<fs::path>& files, int jobs) {
+  std::vector<std::size_t> order(files.size());
+  std::vector<std::uintmax_t> sizes(files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    order[i] = i;
+    sizes[i] = fs::file_size(files[i]);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return sizes[a] > sizes[b]; });
+  std::atomic<std::size_t> next{0};
+  std::atomic<long> frames{0};
+  auto work = [&] {
+    std::string bytes;
+    for (std::size_t k = next++; k < order.size(); k = next++) {
+      cm::read_file_bytes(files[order[k]], bytes);
+      frames += cm::parse_bvh(bytes, files[order[k]].string()).frame_count();
+    }
+  };
+  const double t0 = wall_seconds();
+  std::vector<std::thread> threads;
+  for (int t = 1; t < jobs; ++t) threads.emplace_back(work);
+  work();
+  for (std::thread& t : threads) t.join();
+  g_sink = g_sink + static_cast<double>(frames.load());
+  return wall_seconds() - t0;
+}
+
+struct Run {
+  double wall = 0, cpu = 0;
+};
+
+Run annotate_once(const fs::path& dir, int jobs) {
+  cm::AnnotateOptions o;
+  o.jobs = jobs;
+  const fs::path out = fs::temp_directory_path() / ("cadence-bench-annotate-" + std::to_string(::getpid()) + ".json");
+  const double t0 = wall_seconds(), c0 = process_cpu_seconds();
+  const cm::AnnotateResult result = cm::annotate_directory(dir, o);
+  cm::save_index(result.index, out);
+  const Run run{wall_seconds() - t0, process_cpu_seconds() - c0};
+  std::error_code ec;
+  fs::remove(out, ec);
+  g_sink = g_sink + result.annotated;
+  return run;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeats = 7;
-  double database_mb = 300.0;
+  int repeats = 3;
+  bool skip_stages = false, annotate_only = false;
   fs::path dir;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--repeats" && i + 1 < argc) {
-      repeats = std::max(1, std::atoi(argv[++i]));
-    } else if (arg == "--mb" && i + 1 < argc) {
-      database_mb = std::atof(argv[++i]);
-    } else {
-      dir = arg;
-    }
+    if (arg == "--repeats" && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
+    else if (arg == "--skip-stages") skip_stages = true;
+    else if (arg == "--annotate-only") annotate_only = true;
+    else dir = arg;
   }
   if (dir.empty()) {
     const fs::path shared = fs::path(CADENCE_SOURCE_DIR) / ".." / "shared" / "data" / "bvh";
     dir = fs::is_directory(shared) ? shared : fs::path(CADENCE_SOURCE_DIR) / "examples" / "db";
   }
-  std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".bvh") files.push_back(entry.path());
-  std::sort(files.begin(), files.end());
+  const std::vector<fs::path> files = list_bvh(dir);
   if (files.empty()) {
     std::fprintf(stderr, "bench_annotate: no .bvh files in %s\n", dir.string().c_str());
     return 1;
   }
+  if (annotate_only) {
+    const Run r = annotate_once(dir, 2);
+    std::printf("annotate_directory, 2 jobs, %zu files: %.2f s wall, %.2f s CPU, peak RSS %.1f MB\n", files.size(),
+                r.wall, r.cpu, peak_rss_mb());
+    return 0;
+  }
 
-  std::printf("per clip, one thread, CPU time, median of %d runs (frames/s)\n", repeats);
-  std::printf("%-28s %6s %7s %10s %10s %10s %10s\n", "clip", "joints", "frames", "parse", "fk", "stpca", "total");
-  double total_frames = 0, total_bytes = 0, parse_s = 0, fk_s = 0, pca_s = 0;
-  for (const fs::path& file : files) {
-    const std::string text = slurp(file);
-    const cadence::motion::Motion m = cadence::motion::parse_bvh(text, file.string());
-    std::vector<double> tp, tf, tb;
+  double frames = 0, bytes = 0;
+  if (!skip_stages) {
+    std::vector<Stages> runs;
+    for (int r = 0; r < repeats; ++r) runs.push_back(run_stages(files, frames, bytes));
+    auto med = [&](double Stages::*field) {
+      std::vector<double> v;
+      for (const Stages& s : runs) v.push_back(s.*field);
+      return median(v);
+    };
+    const Stages m{med(&Stages::read), med(&Stages::hash), med(&Stages::parse),
+                   med(&Stages::fk),   med(&Stages::stpca), med(&Stages::json)};
+    std::printf("%zu files, %.0f frames, %.1f MB; stages on one thread, CPU s (median of %d passes):\n",
+                files.size(), frames, bytes / 1e6, repeats);
+    const struct {
+      const char* name;
+      double s;
+    } rows[] = {{"read", m.read}, {"hash", m.hash}, {"parse", m.parse}, {"fk", m.fk}, {"stpca", m.stpca}, {"json", m.json}};
+    for (const auto& row : rows)
+      std::printf("  %-6s %7.3f s %5.1f %%  %10.0f frames/s  %7.1f MB/s\n", row.name, row.s, 100 * row.s / m.total(),
+                  frames / row.s, bytes / 1e6 / row.s);
+    std::printf("  total  %7.3f s         %10.0f frames/s per core\n", m.total(), frames / m.total());
+  } else {
+    for (const fs::path& f : files) {
+      std::string b;
+      cm::read_file_bytes(f, b);
+      bytes += static_cast<double>(b.size());
+      frames += cm::parse_bvh(b, f.string()).frame_count();
+    }
+  }
+
+  double floor_2 = 0, annotate_1 = 0, annotate_2 = 0;
+  for (int jobs : {1, 2}) {
+    std::vector<double> walls;
+    for (int r = 0; r < repeats; ++r) walls.push_back(read_and_parse(files, jobs));
+    const double t = median(walls);
+    if (jobs == 2) floor_2 = t;
+    std::printf("read + parse only, %d thread(s): %.3f s wall (%.0f frames/s)\n", jobs, t, frames / t);
+  }
+  for (int jobs : {1, 2}) {
+    std::vector<double> walls, cpus;
     for (int r = 0; r < repeats; ++r) {
-      double t0 = thread_cpu_seconds();
-      const cadence::motion::Motion parsed = cadence::motion::parse_bvh(text, file.string());
-      double t1 = thread_cpu_seconds();
-      const cadence::motion::PointMatrix points = cadence::motion::motion_beat_points(parsed);
-      double t2 = thread_cpu_seconds();
-      const cadence::motion::MotionBeats beats =
-          cadence::motion::detect_motion_beats_from_points(points, parsed.frame_time_s);
-      double t3 = thread_cpu_seconds();
-      g_sink = g_sink + beats.tempo_bpm;
-      tp.push_back(t1 - t0);
-      tf.push_back(t2 - t1);
-      tb.push_back(t3 - t2);
+      const Run run = annotate_once(dir, jobs);
+      walls.push_back(run.wall);
+      cpus.push_back(run.cpu);
     }
-    const double n = m.frame_count();
-    const double p = median(tp), f = median(tf), b = median(tb);
-    std::printf("%-28s %6d %7d %10.0f %10.0f %10.0f %10.0f\n", file.filename().string().c_str(),
-                m.skeleton.joint_count(), m.frame_count(), n / p, n / f, n / b, n / (p + f + b));
-    total_frames += n;
-    total_bytes += static_cast<double>(text.size());
-    parse_s += p;
-    fk_s += f;
-    pca_s += b;
+    const double t = median(walls), c = median(cpus);
+    (jobs == 1 ? annotate_1 : annotate_2) = t;
+    std::printf("annotate_directory + save_index, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU (%.0f "
+                "frames/s per core)\n",
+                jobs, t, frames / t, c, frames / c);
   }
-  const double all_s = parse_s + fk_s + pca_s;
-  std::printf("all clips: %.0f frames, %.1f MB: parse %.0f frames/s (%.1f MB/s), fk %.0f frames/s, stpca %.0f "
-              "frames/s; total %.0f frames/s, %.1f MB/s per core (parse %.0f %%, fk %.0f %%, stpca %.0f %%)\n",
-              total_frames, total_bytes / 1e6, total_frames / parse_s, total_bytes / 1e6 / parse_s,
-              total_frames / fk_s, total_frames / pca_s, total_frames / all_s, total_bytes / 1e6 / all_s,
-              100 * parse_s / all_s, 100 * fk_s / all_s, 100 * pca_s / all_s);
-
-  if (database_mb <= 0) return 0;
-  // A database of copies, annotated end to end from the files (hash included), no re-use.
-  std::random_device rd;
-  const fs::path db = fs::temp_directory_path() / ("cadence-bench-annotate-" + std::to_string(rd()));
-  fs::create_directories(db);
-  double db_bytes = 0, db_frames = 0;
-  std::vector<double> clip_frames(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i)
-    clip_frames[i] = cadence::motion::parse_bvh(slurp(files[i]), files[i].string()).frame_count();
-  for (int copy = 0; db_bytes < database_mb * 1e6; ++copy) {
-    const fs::path sub = db / ("copy" + std::to_string(copy));
-    fs::create_directories(sub);
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      fs::copy_file(files[i], sub / files[i].filename());
-      db_bytes += static_cast<double>(fs::file_size(files[i]));
-      db_frames += clip_frames[i];
-    }
-  }
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::printf("database: %.0f MB, %.0f frames, %zu clips per copy\n", db_bytes / 1e6, db_frames, files.size());
-  for (int jobs : {1, cores}) {
-    std::vector<double> times, cpu_times;
-    for (int r = 0; r < std::max(1, repeats / 3); ++r) {
-      cadence::motion::AnnotateOptions o;
-      o.jobs = jobs;
-      const double t0 = wall_seconds(), c0 = process_cpu_seconds();
-      const cadence::motion::AnnotateResult result = cadence::motion::annotate_directory(db, o);
-      times.push_back(wall_seconds() - t0);
-      cpu_times.push_back(process_cpu_seconds() - c0);
-      g_sink = g_sink + result.annotated;
-    }
-    const double t = median(times), c = median(cpu_times);
-    // Wall time depends on what else runs on the machine; CPU time per frame is the per-core figure.
-    std::printf("annotate_directory, %d job(s): %.2f s wall (%.0f frames/s, %.1f MB/s), %.2f s CPU "
-                "(%.0f frames/s, %.1f MB/s per core)\n",
-                jobs, t, db_frames / t, db_bytes / 1e6 / t, c, db_frames / c, db_bytes / 1e6 / c);
-  }
-  std::printf("peak resident memory: %.0f MB (largest clip %.1f MB)\n", peak_rss_mb(),
-              [&] {
-                double largest = 0;
-                for (const fs::path& f : files) largest = std::max(largest, static_cast<double>(fs::file_size(f)));
-                return largest / 1e6;
-              }());
-  std::error_code ec;
-  fs::remove_all(db, ec);
+  std::printf("1 -> 2 threads: %.2fx wall; annotate / (read + parse) on 2 threads: %.2fx; peak RSS %.1f MB "
+              "(whole bench)\n",
+              annotate_1 / annotate_2, annotate_2 / floor_2, peak_rss_mb());
   return 0;
 }

@@ -3,14 +3,21 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <system_error>
 #include <thread>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 // Header-only use (everything inline): nothing to link, for us or for consumers of the installed library.
@@ -191,13 +198,8 @@ std::int64_t mtime_ns_of(const std::filesystem::path& path) {
 }
 
 std::string read_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw IoError(path.string() + ": cannot open for reading");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw IoError(path.string() + ": cannot read its size");
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(bytes.data(), size)) throw IoError(path.string() + ": read failed");
+  std::string bytes;
+  read_file_bytes(path, bytes);
   return bytes;
 }
 
@@ -208,6 +210,35 @@ bool is_bvh(const std::filesystem::path& path) {
 }
 
 }  // namespace
+
+void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError(path.string() + ": cannot open for reading: " + std::strerror(errno));
+  struct stat info {};
+  if (::fstat(fd, &info) != 0 || info.st_size < 0) {
+    const int error = errno;
+    ::close(fd);
+    throw IoError(path.string() + ": cannot read its size: " + std::strerror(error));
+  }
+  // One read per file: the size from fstat, then a short read (file shrinking) or more bytes (growing)
+  // are handled by reading until the end.
+  out_bytes.resize(static_cast<std::size_t>(info.st_size));
+  std::size_t done = 0;
+  while (true) {
+    if (done == out_bytes.size()) out_bytes.resize(std::max<std::size_t>(4096, 2 * out_bytes.size()));
+    const ssize_t got = ::read(fd, out_bytes.data() + done, out_bytes.size() - done);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) {
+      const int error = errno;
+      ::close(fd);
+      throw IoError(path.string() + ": read failed: " + std::strerror(error));
+    }
+    if (got == 0) break;
+    done += static_cast<std::size_t>(got);
+  }
+  ::close(fd);
+  out_bytes.resize(done);
+}
 
 int MotionIndex::failure_count() const {
   return static_cast<int>(std::count_if(clips.begin(), clips.end(), [](const ClipAnnotation& c) { return !c.error.empty(); }));
@@ -239,17 +270,48 @@ std::string clip_to_json_text(const ClipAnnotation& clip) { return clip_to_json(
 
 // XXH3 (64 bit) from the xxHash library: ~10x the speed of a byte-wise FNV-1a loop, which took about a
 // quarter of annotate_directory's CPU time on a database of new clips.
-std::string content_hash(const std::string& bytes) { return hash_string("xxh3-64", XXH3_64bits(bytes.data(), bytes.size())); }
+std::string content_hash(std::string_view bytes) { return hash_string("xxh3-64", XXH3_64bits(bytes.data(), bytes.size())); }
 
-std::string index_to_json(const MotionIndex& index) {
+namespace {
+
+// Every key of the index but "clips", which sorts first (nlohmann's objects keep their keys sorted).
+json index_header(const MotionIndex& index) {
   json j;
   j["schema"] = kSchemaName;
   j["schema_version"] = index.schema_version;
   j["options"] = {{"method", beat_method_name(index.method)}, {"window_s", index.window_s}};
-  json clips = json::array();
-  for (const ClipAnnotation& c : index.clips) clips.push_back(clip_to_json(c));
-  j["clips"] = std::move(clips);
-  return j.dump(1) + "\n";
+  if (index.shard.count > 0)
+    j["shard"] = {{"index", index.shard.index}, {"count", index.shard.count}, {"directory", index.shard.directory}};
+  return j;
+}
+
+}  // namespace
+
+// The text of json::dump(1) of the whole document, written a clip at a time: each clip's own dump(1),
+// indented two more spaces (strings hold no raw newline, so every '\n' starts a line).
+void write_index(const MotionIndex& index, std::ostream& out) {
+  out << "{\n \"clips\": [";
+  std::string text;
+  for (std::size_t i = 0; i < index.clips.size(); ++i) {
+    text = clip_to_json(index.clips[i]).dump(1);
+    out << (i == 0 ? "\n  " : ",\n  ");
+    std::size_t start = 0;
+    for (std::size_t nl = text.find('\n'); nl != std::string::npos; nl = text.find('\n', start)) {
+      out.write(text.data() + start, static_cast<std::streamsize>(nl + 1 - start));
+      out << "  ";
+      start = nl + 1;
+    }
+    out.write(text.data() + start, static_cast<std::streamsize>(text.size() - start));
+  }
+  out << (index.clips.empty() ? "]" : "\n ]");
+  const std::string header = index_header(index).dump(1);  // "{\n \"options\": ...}"
+  out << ",\n" << std::string_view(header).substr(2) << "\n";
+}
+
+std::string index_to_json(const MotionIndex& index) {
+  std::ostringstream out;
+  write_index(index, out);
+  return std::move(out).str();
 }
 
 MotionIndex index_from_json(const std::string& text, const std::string& name) {
@@ -271,6 +333,14 @@ MotionIndex index_from_json(const std::string& text, const std::string& name) {
   const std::string method = r.string(options, "method", "index.options");
   if (!parse_beat_method(method, index.method)) r.fail("index.options.method", "unknown method \"" + method + "\"");
   index.window_s = r.number(options, "window_s", "index.options");
+  if (const auto it = j.find("shard"); it != j.end()) {
+    index.shard.index = static_cast<int>(r.integer(*it, "index", "index.shard"));
+    index.shard.count = static_cast<int>(r.integer(*it, "count", "index.shard"));
+    index.shard.directory = r.string(*it, "directory", "index.shard");
+    if (index.shard.count < 1 || index.shard.index < 0 || index.shard.index >= index.shard.count)
+      r.fail("index.shard", "expected 0 <= index < count, found " + std::to_string(index.shard.index) + "/" +
+                                std::to_string(index.shard.count));
+  }
   const json& clips = r.field(j, "clips", "index");
   if (!clips.is_array()) r.fail("index.clips", "expected an array");
   for (std::size_t i = 0; i < clips.size(); ++i)
@@ -283,44 +353,62 @@ MotionIndex load_index(const std::filesystem::path& path) {
 }
 
 void save_index(const MotionIndex& index, const std::filesystem::path& path) {
-  const std::string text = index_to_json(index);
-  write_file_atomically(path, [&](std::ostream& out) { out << text; });
+  write_file_atomically(path, [&](std::ostream& out) { write_index(index, out); });
 }
 
-ClipAnnotation annotate_text(const std::string& text, const std::string& name, const MotionBeatOptions& options) {
+ClipAnnotation annotate_text(std::string_view text, const std::string& name, const MotionBeatOptions& options) {
   check_motion_beat_options(options);  // bad options are the caller's error, not the clip's
+  std::string hash = content_hash(text);
   ClipAnnotation clip;
-  clip.content_hash = content_hash(text);
   try {
     const Motion motion = parse_bvh(text, name);
     clip = describe_clip(motion, detect_motion_beats(motion, options));
-    clip.content_hash = content_hash(text);
   } catch (const Error& e) {  // also ParameterError from the clip's data (e.g. FK overflowing to Inf)
     clip = ClipAnnotation{};
-    clip.content_hash = content_hash(text);
     clip.error = e.what();
   }
+  clip.content_hash = std::move(hash);
   return clip;
+}
+
+int shard_of(const std::string& relative_path, int shard_count) {
+  assert(shard_count > 0);
+  return static_cast<int>(XXH3_64bits(relative_path.data(), relative_path.size()) %
+                          static_cast<std::uint64_t>(shard_count));
 }
 
 AnnotateResult annotate_directory(const std::filesystem::path& directory, const AnnotateOptions& options) {
   namespace fs = std::filesystem;
   check_motion_beat_options(options.beats);  // once, before any thread starts
+  const bool sharded = options.shard_count > 0;
+  if (options.shard_count < 0 || (sharded && (options.shard_index < 0 || options.shard_index >= options.shard_count)))
+    throw ParameterError("annotate: shard " + std::to_string(options.shard_index) + "/" +
+                         std::to_string(options.shard_count) + " must satisfy 0 <= I < N");
   std::error_code ec;
   if (!fs::is_directory(directory, ec)) throw IoError(directory.string() + ": not a directory");
 
-  std::vector<fs::path> files;
+  struct File {
+    fs::path path;
+    std::string relative;
+    std::uintmax_t size_bytes = 0;  // at listing time: only orders the work
+  };
+  std::vector<File> files;
   fs::recursive_directory_iterator it(directory, ec), end;
   if (ec) throw IoError(directory.string() + ": cannot list: " + ec.message());
   for (; it != end; it.increment(ec)) {
     if (ec) throw IoError(directory.string() + ": cannot list: " + ec.message());
-    if (it->is_regular_file(ec) && is_bvh(it->path())) files.push_back(it->path());
+    if (!it->is_regular_file(ec) || !is_bvh(it->path())) continue;
+    std::string relative = it->path().lexically_relative(directory).generic_string();
+    if (sharded && shard_of(relative, options.shard_count) != options.shard_index) continue;
+    const std::uintmax_t size = it->file_size(ec);
+    files.push_back({it->path(), std::move(relative), ec ? 0 : size});
   }
-  std::vector<std::string> relative(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i) relative[i] = files[i].lexically_relative(directory).generic_string();
-  std::vector<std::size_t> order(files.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return relative[a] < relative[b]; });
+  std::sort(files.begin(), files.end(), [](const File& a, const File& b) { return a.relative < b.relative; });
+  // Largest first: the last files handed out are the small ones, so no thread is left with a big one.
+  std::vector<std::size_t> queue(files.size());
+  for (std::size_t k = 0; k < queue.size(); ++k) queue[k] = k;
+  std::stable_sort(queue.begin(), queue.end(),
+                   [&](std::size_t a, std::size_t b) { return files[a].size_bytes > files[b].size_bytes; });
 
   const MotionIndex* previous = options.previous;
   const bool same_options = previous && previous->method == options.beats.method &&
@@ -333,24 +421,26 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
   int done = 0;
 
   auto work = [&]() {
-    for (std::size_t k = next++; k < order.size(); k = next++) {
-      const std::size_t i = order[k];
+    std::string bytes;  // one buffer per thread, grown to the largest file
+    for (std::size_t q = next++; q < queue.size(); q = next++) {
+      const std::size_t k = queue[q];
+      const File& file = files[k];
       ClipAnnotation clip;
-      const ClipAnnotation* old = same_options ? previous->find(relative[i]) : nullptr;
+      const ClipAnnotation* old = same_options ? previous->find(file.relative) : nullptr;
       if (old && !old->error.empty()) old = nullptr;  // a failed file is always retried
       try {
-        const std::uintmax_t size = fs::file_size(files[i]);
-        const std::int64_t mtime = mtime_ns_of(files[i]);
+        const std::uintmax_t size = fs::file_size(file.path);
+        const std::int64_t mtime = mtime_ns_of(file.path);
         if (old && old->size_bytes == size && old->mtime_ns == mtime) {
           clip = *old;
           reused[k] = 1;
         } else {
-          const std::string bytes = read_bytes(files[i]);
+          read_file_bytes(file.path, bytes);
           if (old && old->size_bytes == bytes.size() && old->content_hash == content_hash(bytes)) {
             clip = *old;
             reused[k] = 1;
           } else {
-            clip = annotate_text(bytes, files[i].string(), options.beats);
+            clip = annotate_text(bytes, file.path.string(), options.beats);
           }
           clip.size_bytes = bytes.size();
         }
@@ -360,7 +450,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
       } catch (const std::exception& e) {  // IoError, or out of memory on a huge clip
         clip.error = e.what();
       }
-      clip.path = relative[i];
+      clip.path = file.relative;
       clips[k] = std::move(clip);
       if (options.progress) {
         const std::lock_guard<std::mutex> lock(progress_mutex);
@@ -378,6 +468,11 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
   AnnotateResult result;
   result.index.method = options.beats.method;
   result.index.window_s = options.beats.window_s;
+  if (sharded) {
+    result.index.shard.index = options.shard_index;
+    result.index.shard.count = options.shard_count;
+    result.index.shard.directory = fs::weakly_canonical(fs::absolute(directory)).generic_string();
+  }
   result.index.clips = std::move(clips);
   for (std::size_t k = 0; k < result.index.clips.size(); ++k) {
     if (!result.index.clips[k].error.empty()) ++result.failed;
@@ -385,6 +480,85 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
     else ++result.annotated;
   }
   return result;
+}
+
+namespace {
+
+std::string options_text(const MotionIndex& index) {
+  std::ostringstream out;
+  out << "method " << beat_method_name(index.method) << ", window_s " << index.window_s;
+  return out.str();
+}
+
+std::string shard_text(int index, int count) { return std::to_string(index) + "/" + std::to_string(count); }
+
+}  // namespace
+
+MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::vector<std::string>& names) {
+  if (parts.empty()) throw Error("merge: no parts given");
+  assert(names.size() == parts.size());
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    if (parts[p].shard.count < 1)
+      throw Error(names[p] + ": not a shard part (no \"shard\" field; made by annotate --shard I/N)");
+  const MotionIndex& first = parts[0];
+  const int count = first.shard.count;
+  std::vector<int> part_of_shard(static_cast<std::size_t>(count), -1);
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const MotionIndex& part = parts[p];
+    const std::string against = " differs from " + names[0] + "'s ";
+    if (part.schema_version != first.schema_version)
+      throw Error(names[p] + ": schema_version " + std::to_string(part.schema_version) + against +
+                           std::to_string(first.schema_version));
+    if (part.method != first.method || part.window_s != first.window_s)
+      throw Error(names[p] + ": options (" + options_text(part) + ")" + against + "(" + options_text(first) + ")");
+    if (part.shard.directory != first.shard.directory)
+      throw Error(names[p] + ": directory " + part.shard.directory + against + first.shard.directory);
+    if (part.shard.count != count)
+      throw Error(names[p] + ": shard count " + std::to_string(part.shard.count) + against +
+                           std::to_string(count));
+    int& owner = part_of_shard[static_cast<std::size_t>(part.shard.index)];
+    if (owner >= 0)
+      throw Error(names[p] + ": shard " + shard_text(part.shard.index, count) + " overlaps " +
+                           names[static_cast<std::size_t>(owner)] + " (the same shard twice)");
+    owner = static_cast<int>(p);
+  }
+  std::string missing;
+  for (int s = 0; s < count; ++s)
+    if (part_of_shard[static_cast<std::size_t>(s)] < 0) missing += (missing.empty() ? "" : ", ") + shard_text(s, count);
+  if (!missing.empty()) throw Error("merge: missing shard(s) " + missing + " of " + first.shard.directory);
+
+  MotionIndex merged;
+  merged.schema_version = first.schema_version;
+  merged.method = first.method;
+  merged.window_s = first.window_s;
+  std::size_t total = 0;
+  for (const MotionIndex& part : parts) total += part.clips.size();
+  merged.clips.reserve(total);
+  std::vector<std::size_t> source;  // part of each merged clip, for the duplicate message
+  source.reserve(total);
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    for (const ClipAnnotation& clip : parts[p].clips) {
+      const int shard = shard_of(clip.path, count);
+      if (shard != parts[p].shard.index)
+        throw Error(names[p] + ": clip " + clip.path + " belongs to shard " + shard_text(shard, count) +
+                             ", not " + shard_text(parts[p].shard.index, count));
+      merged.clips.push_back(clip);
+      source.push_back(p);
+    }
+  std::vector<std::size_t> order(merged.clips.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return merged.clips[a].path < merged.clips[b].path; });
+  std::vector<ClipAnnotation> sorted;
+  sorted.reserve(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && merged.clips[order[i]].path == merged.clips[order[i - 1]].path)
+      throw Error(names[source[order[i]]] + ": clip " + merged.clips[order[i]].path + " is also in " +
+                           names[source[order[i - 1]]]);
+    sorted.push_back(std::move(merged.clips[order[i]]));
+  }
+  merged.clips = std::move(sorted);
+  return merged;
 }
 
 }  // namespace cadence::motion

@@ -14,13 +14,16 @@
 //                  "component": 1, "window_s": 1.02,        the ST-PCA window used (median over frames)
 //                  "beat_frames": [...], "beat_times_s": [...], "coarse_beat_frames": [...],
 //                  "sections": [ { "start_s", "end_s", "tempo_bpm", "confidence" } ],
-//                  "energy_per_beat": [...] } ] }             clips sorted by path
+//                  "energy_per_beat": [...] } ] ,            clips sorted by path
+//     "shard": { "index": 0, "count": 4, "directory": "/data/mocap" } }   only in a shard's part (below)
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "motion/motion_beats.h"
@@ -46,19 +49,30 @@ struct ClipAnnotation {
   MotionBeats beats;                     // everything but `curve` (left empty in the index)
 };
 
+// A part of an index made by one shard of a job array: the clips whose path falls in shard `index` of
+// `count` (shard_of). count == 0: a whole index.
+struct ShardInfo {
+  int index = 0;           // 0 <= index < count
+  int count = 0;
+  std::string directory;   // the indexed directory, absolute, '/' separators
+};
+
 struct MotionIndex {
   int schema_version = kIndexSchemaVersion;
   BeatMethod method = BeatMethod::stpca;  // options the clips were annotated with
   double window_s = MotionBeatOptions{}.window_s;
   std::vector<ClipAnnotation> clips;      // sorted by path
+  ShardInfo shard;                        // count > 0 only in a shard's part
 
   int failure_count() const;
   const ClipAnnotation* find(const std::string& relative_path) const;  // nullptr if absent
 };
 
-// JSON text of an index (schema above), and back. index_from_json throws ParseError naming `name` and
+// JSON text of an index (schema above), and back. write_index streams the same text clip by clip
+// (no document of the whole index in memory). index_from_json throws ParseError naming `name` and
 // the field ("index.json: clips[3].tempo_bpm: expected a number") for malformed or unsupported input.
 std::string index_to_json(const MotionIndex& index);
+void write_index(const MotionIndex& index, std::ostream& out);
 MotionIndex index_from_json(const std::string& text, const std::string& name);
 
 // Reads / writes an index file. load_index throws IoError if it cannot be read, ParseError as above;
@@ -69,7 +83,7 @@ void save_index(const MotionIndex& index, const std::filesystem::path& path);
 // Annotates one clip already in memory (`text`, the file's bytes); read errors are the caller's.
 // Parse and beat errors are caught into ClipAnnotation::error; path/size/mtime are left to the caller.
 // Throws ParameterError only for bad options.
-ClipAnnotation annotate_text(const std::string& text, const std::string& name, const MotionBeatOptions& options);
+ClipAnnotation annotate_text(std::string_view text, const std::string& name, const MotionBeatOptions& options);
 
 // The annotation of a clip already read and analysed (skeleton, frames, beats without the curve);
 // path, size, mtime and content hash are left to the caller.
@@ -80,12 +94,18 @@ std::string clip_to_json_text(const ClipAnnotation& clip);
 
 // The content hash used by the index: "xxh3-64:" + 16 lower-case hex digits (XXH3, 64 bit, xxHash).
 // An index written with another hash (session 1 used "fnv1a64:") simply re-annotates its clips once.
-std::string content_hash(const std::string& bytes);
+std::string content_hash(std::string_view bytes);
+
+// Reads the whole file into out_bytes, re-using its capacity (one allocation per thread, not per clip,
+// when called in a loop). Throws IoError naming the file.
+void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes);
 
 struct AnnotateOptions {
   MotionBeatOptions beats;
   int jobs = 0;                      // worker threads; 0 = std::thread::hardware_concurrency()
   const MotionIndex* previous = nullptr;  // an earlier index of the same directory, for re-use
+  int shard_index = 0;               // annotate only the files of shard shard_index of shard_count
+  int shard_count = 0;               // (shard_of); 0: every file, a whole index
   // Called after each clip (done of total), from worker threads but never concurrently.
   std::function<void(int done, int total)> progress;
 };
@@ -101,7 +121,23 @@ struct AnnotateResult {
 // `previous` with the same path, size and mtime (and the same method and window) is re-used without
 // reading the file; one whose bytes hash the same is re-used after reading. A file that fails keeps its
 // error in the index; the others are still annotated. Memory is bounded by `jobs` clips at a time.
-// Throws IoError if `directory` is not a readable directory, ParameterError for bad options.
+// Files are handed to the threads largest first, so the threads finish together. With shard_count > 0
+// only the shard's files are annotated and the index records the shard (a part for merge_index_parts).
+// Throws IoError if `directory` is not a readable directory, ParameterError for bad options (including
+// a shard outside 0 <= shard_index < shard_count).
 AnnotateResult annotate_directory(const std::filesystem::path& directory, const AnnotateOptions& options = {});
+
+// The shard (0 .. shard_count - 1) a clip belongs to: XXH3-64 of its relative path ('/' separators)
+// modulo shard_count. It depends on the path alone, so adding or removing files moves no other file
+// to another shard.
+int shard_of(const std::string& relative_path, int shard_count);
+
+// Joins the parts of a job array (every shard 0 .. N - 1 of one directory, annotated with the same
+// options, each loaded from names[i]) into the whole index, equal to the one a single run writes.
+// Throws Error naming the part when a part is not a shard part, or its schema version,
+// options, directory or shard count differ from the first part's, when two parts are the same shard
+// or a shard is missing, or when a clip is in a part of another shard or in two parts; Error "merge: no
+// parts given" for none. names.size() == parts.size().
+MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::vector<std::string>& names);
 
 }  // namespace cadence::motion

@@ -5,31 +5,88 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/cmd_beats.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "motion/annotation.h"
 
 namespace cadence::cli {
 
 void setup_annotate(CLI::App& sub, AnnotateCliOptions& options) {
-  sub.add_option("dir", options.directory, "directory searched recursively for *.bvh")->required();
-  sub.add_option("-o,--output", options.output, "index file (default DIR/index.json); re-used if present");
+  sub.add_option("dir", options.directory, "directory searched recursively for *.bvh");
+  sub.add_option("-o,--output", options.output,
+                 "index file (default DIR/index.json; required with --shard and --merge); re-used if present");
   sub.add_option("--jobs", options.jobs, "worker threads, 0 = all cores")->capture_default_str()->check(CLI::NonNegativeNumber);
   sub.add_option("--window-s", options.window_s, "Short-Term PCA window, seconds; 0: automatic (local mean period)")
       ->capture_default_str();
   sub.add_option("--method", options.method, "stpca, global-pca or velocity")->capture_default_str();
+  sub.add_option("--shard", options.shard, "I/N: annotate only shard I (0 <= I < N) of N, into a part for --merge");
+  sub.add_option("--merge", options.merge, "join these shard parts (every shard of one run) into the index -o");
 }
+
+namespace {
+
+// "I/N" -> {I, N}; throws ParameterError unless 0 <= I < N.
+std::pair<int, int> parse_shard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  int index = -1, count = 0;
+  try {
+    std::size_t used_index = 0, used_count = 0;
+    if (slash != std::string::npos) {
+      index = std::stoi(text.substr(0, slash), &used_index);
+      count = std::stoi(text.substr(slash + 1), &used_count);
+    }
+    if (used_index != slash || used_count != text.size() - slash - 1) count = 0;
+  } catch (const std::exception&) {
+    count = 0;
+  }
+  if (count < 1 || index < 0 || index >= count)
+    throw ParameterError("annotate: --shard expects I/N with 0 <= I < N, found '" + text + "'");
+  return {index, count};
+}
+
+void report_failures(const motion::MotionIndex& index) {
+  for (const motion::ClipAnnotation& clip : index.clips)
+    if (!clip.error.empty()) std::cerr << "error: " << clip.error << "\n";
+}
+
+int run_merge(const AnnotateCliOptions& options) {
+  if (!options.directory.empty()) throw ParameterError("annotate: --merge joins part files; give no DIR");
+  if (options.output.empty()) throw ParameterError("annotate: --merge needs -o INDEX.json");
+  std::vector<motion::MotionIndex> parts;
+  for (const std::string& name : options.merge) {
+    refuse_same_file(options.output, name);
+    parts.push_back(motion::load_index(name));
+  }
+  const motion::MotionIndex index = motion::merge_index_parts(parts, options.merge);
+  motion::save_index(index, options.output);
+  report_failures(index);
+  std::cout << "merged " << parts.size() << " parts, " << index.clips.size() << " clips (failed "
+            << index.failure_count() << ") -> " << options.output << "\n";
+  return index.failure_count() > 0 ? kExitBadInput : kExitOk;
+}
+
+}  // namespace
 
 int run_annotate(const AnnotateCliOptions& options) {
   namespace fs = std::filesystem;
+  if (!options.merge.empty()) return run_merge(options);
+  if (options.directory.empty()) throw ParameterError("annotate: DIR is required (or --merge PART.json...)");
   motion::AnnotateOptions o;
   o.beats = beat_options(options.method, options.window_s, 0);
   o.jobs = options.jobs;
+  if (!options.shard.empty()) {
+    std::tie(o.shard_index, o.shard_count) = parse_shard(options.shard);
+    if (options.output.empty()) throw ParameterError("annotate: --shard needs -o PART.json");
+  }
   const fs::path output = options.output.empty() ? fs::path(options.directory) / "index.json" : fs::path(options.output);
   std::string extension = output.extension().string();
   for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -41,7 +98,7 @@ int run_annotate(const AnnotateCliOptions& options) {
   if (fs::exists(output, ec)) {
     try {
       previous = motion::load_index(output);
-      o.previous = &previous;
+      o.previous = &previous;  // re-use is by path and content, so a part of another shard is harmless
     } catch (const Error& e) {
       std::cerr << "warning: " << e.what() << "; annotating every clip again\n";
     }
@@ -58,8 +115,7 @@ int run_annotate(const AnnotateCliOptions& options) {
   const motion::AnnotateResult result = motion::annotate_directory(options.directory, o);
   if (tty && !result.index.clips.empty()) std::cerr << "\n";
   motion::save_index(result.index, output);
-  for (const motion::ClipAnnotation& clip : result.index.clips)
-    if (!clip.error.empty()) std::cerr << "error: " << clip.error << "\n";
+  report_failures(result.index);
   std::cout << "annotated " << result.annotated << ", re-used " << result.reused << ", failed " << result.failed
             << " of " << result.index.clips.size() << " clips -> " << output.string() << "\n";
   return result.failed > 0 ? kExitBadInput : kExitOk;

@@ -50,3 +50,13 @@ cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
 cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh must not be a \\.bvh file"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
 cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
+cadence_cli_test(annotate_bad_shard 2 "error: annotate: --shard expects I/N with 0 <= I < N, found '4/4'"
+  annotate ${PROJECT_SOURCE_DIR}/examples/db --shard 4/4 -o ${CMAKE_CURRENT_BINARY_DIR}/part.json)
+cadence_cli_test(annotate_shard_needs_output 2 "error: annotate: --shard needs -o"
+  annotate ${PROJECT_SOURCE_DIR}/examples/db --shard 0/2)
+cadence_cli_test(annotate_merge_needs_output 2 "error: annotate: --merge needs -o"
+  annotate --merge ${CMAKE_CURRENT_BINARY_DIR}/part.json)
+# Shards 1/1 .. 4/4 as concurrent processes, merged == the single run's index; bad merges refused.
+add_test(NAME cli.annotate_shards_merge
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cadence> -DDIR=${PROJECT_SOURCE_DIR}/examples/db
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/shards_merge -P ${CMAKE_CURRENT_SOURCE_DIR}/shards_merge.cmake)

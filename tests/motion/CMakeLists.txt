@@ -9,5 +9,5 @@ add_executable(tests_motion
   test_annotation.cpp
   test_beats_shared.cpp
 )
-target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main cadence_warnings)
+target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main nlohmann_json::nlohmann_json cadence_warnings)
 catch_discover_tests(tests_motion)

@@ -8,6 +8,7 @@
 #include <string>
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "motion/annotation.h"
@@ -166,4 +167,124 @@ TEST_CASE("index validation names the file and the field", "[motion][annotation]
   REQUIRE_THROWS_WITH(index_from_json(text, "idx.json"),
                       Catch::Contains("idx.json") && Catch::Contains("clips[0].beat_period_s"));
   REQUIRE_THROWS_AS(annotate_directory(dir / "absent"), IoError);
+}
+
+namespace {
+
+// A directory of 12 small clips (one broken), with varying strides and frame rates.
+void write_shard_database(const fs::path& dir) {
+  for (int i = 0; i < 11; ++i)
+    write_text(dir / ("d" + std::to_string(i % 3)) / ("clip" + std::to_string(i) + ".bvh"),
+               swing_bvh(i % 2 ? 30.0 : 60.0, 3.0 + 0.25 * i, 0.8 + 0.05 * i));
+  write_text(dir / "broken.bvh", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n");
+}
+
+MotionIndex annotate_shard(const fs::path& dir, int index, int count, double window_s = 0.0) {
+  AnnotateOptions o;
+  o.jobs = 2;
+  o.shard_index = index;
+  o.shard_count = count;
+  o.beats.window_s = window_s;
+  return annotate_directory(dir, o).index;
+}
+
+}  // namespace
+
+TEST_CASE("shards 1..4 merged give the single run's index, bit for bit", "[motion][annotation][shard]") {
+  test::TempDir dir;
+  write_shard_database(dir.path);
+  const std::string single = index_to_json(annotate_directory(dir.path).index);
+  for (int count = 1; count <= 4; ++count) {
+    std::vector<MotionIndex> parts;
+    std::vector<std::string> names;
+    std::size_t clips = 0;
+    for (int i = count - 1; i >= 0; --i) {  // any order of the parts
+      parts.push_back(annotate_shard(dir.path, i, count));
+      names.push_back("part-" + std::to_string(i) + ".json");
+      CHECK(parts.back().shard.count == count);
+      for (const ClipAnnotation& c : parts.back().clips) CHECK(shard_of(c.path, count) == i);
+      clips += parts.back().clips.size();
+      // Through the part's JSON, as the CLI reads it.
+      parts.back() = index_from_json(index_to_json(parts.back()), names.back());
+    }
+    INFO("shards " << count);
+    CHECK(clips == 12);
+    CHECK(index_to_json(merge_index_parts(parts, names)) == single);
+  }
+}
+
+TEST_CASE("a file's shard depends on its path alone", "[motion][annotation][shard]") {
+  CHECK(shard_of("a/b.bvh", 1) == 0);
+  int spread[4] = {0, 0, 0, 0};
+  for (int i = 0; i < 400; ++i) {
+    const std::string path = "d/" + std::to_string(i) + ".bvh";
+    const int s = shard_of(path, 4);
+    REQUIRE(s >= 0);
+    REQUIRE(s < 4);
+    CHECK(shard_of(path, 4) == s);  // deterministic
+    ++spread[s];
+  }
+  for (int n : spread) CHECK(n > 60);  // roughly even: 100 expected
+  // Adding files moves none of the others: the shard of a path is computed from that path only.
+  test::TempDir dir;
+  write_shard_database(dir.path);
+  const MotionIndex before = annotate_shard(dir.path, 1, 3);
+  write_text(dir / "d9/new.bvh", swing_bvh(30, 3.0, 1.0));
+  const MotionIndex after = annotate_shard(dir.path, 1, 3);
+  for (const ClipAnnotation& c : before.clips) CHECK(after.find(c.path) != nullptr);
+  CHECK(after.clips.size() - before.clips.size() == (shard_of("d9/new.bvh", 3) == 1 ? 1u : 0u));
+}
+
+TEST_CASE("merge refuses parts that do not make one whole run", "[motion][annotation][shard]") {
+  test::TempDir dir, other;
+  write_shard_database(dir.path);
+  write_shard_database(other.path);
+  const MotionIndex p0 = annotate_shard(dir.path, 0, 2), p1 = annotate_shard(dir.path, 1, 2);
+  auto merge = [](std::vector<MotionIndex> parts) {
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < parts.size(); ++i) names.push_back("p" + std::to_string(i) + ".json");
+    return merge_index_parts(parts, names);
+  };
+  CHECK(merge({p0, p1}).clips.size() == 12);
+  CHECK_THROWS_WITH(merge({}), Catch::Contains("no parts"));
+  CHECK_THROWS_WITH(merge({p0}), Catch::Contains("missing shard(s) 1/2"));
+  CHECK_THROWS_WITH(merge({p0, p0, p1}), Catch::Contains("p1.json: shard 0/2 overlaps p0.json"));
+  CHECK_THROWS_WITH(merge({p0, annotate_shard(dir.path, 1, 2, 0.5)}),
+                    Catch::Contains("p1.json: options (method stpca, window_s 0.5) differs"));
+  CHECK_THROWS_WITH(merge({p0, annotate_shard(other.path, 1, 2)}), Catch::Contains("p1.json: directory"));
+  CHECK_THROWS_WITH(merge({p0, annotate_shard(dir.path, 1, 3)}), Catch::Contains("p1.json: shard count 3"));
+  CHECK_THROWS_WITH(merge({p0, annotate_directory(dir.path).index}), Catch::Contains("p1.json: not a shard part"));
+  MotionIndex moved = p1;  // a clip in the wrong part (an edited or mislabelled part)
+  moved.clips.push_back(p0.clips.at(0));
+  CHECK_THROWS_WITH(merge({p0, moved}), Catch::Contains("belongs to shard 0/2, not 1/2"));
+  MotionIndex twice = p0;
+  twice.clips.push_back(p0.clips.at(0));
+  CHECK_THROWS_WITH(merge({twice, p1}), Catch::Contains("is also in p0.json"));
+
+  // The shard is part of the JSON; a bad one is refused on reading.
+  std::string text = index_to_json(p1);
+  REQUIRE(text.find("\"index\": 1") != std::string::npos);
+  text.replace(text.find("\"index\": 1"), 10, "\"index\": 5");
+  CHECK_THROWS_WITH(index_from_json(text, "p.json"), Catch::Contains("p.json") && Catch::Contains("index.shard"));
+}
+
+TEST_CASE("annotate rejects a shard outside 0 <= I < N", "[motion][annotation][shard]") {
+  test::TempDir dir;
+  AnnotateOptions o;
+  o.shard_index = 2;
+  o.shard_count = 2;
+  CHECK_THROWS_AS(annotate_directory(dir.path, o), ParameterError);
+  o.shard_index = -1;
+  CHECK_THROWS_AS(annotate_directory(dir.path, o), ParameterError);
+}
+
+TEST_CASE("the streamed index is the whole document's dump, an empty index too", "[motion][annotation]") {
+  test::TempDir dir;
+  write_shard_database(dir.path);
+  for (const MotionIndex& index : {annotate_directory(dir.path).index, MotionIndex{}, annotate_shard(dir.path, 0, 3)}) {
+    std::ostringstream out;
+    write_index(index, out);
+    CHECK(out.str() == nlohmann::json::parse(out.str()).dump(1) + "\n");  // one document, nlohmann's layout
+    CHECK(index_to_json(index_from_json(out.str(), "i.json")) == out.str());
+  }
 }
