@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -289,23 +290,29 @@ json index_header(const MotionIndex& index) {
 
 // The text of json::dump(1) of the whole document, written a clip at a time: each clip's own dump(1),
 // indented two more spaces (strings hold no raw newline, so every '\n' starts a line).
-void write_index(const MotionIndex& index, std::ostream& out) {
-  out << "{\n \"clips\": [";
-  std::string text;
-  for (std::size_t i = 0; i < index.clips.size(); ++i) {
-    text = clip_to_json(index.clips[i]).dump(1);
-    out << (i == 0 ? "\n  " : ",\n  ");
-    std::size_t start = 0;
-    for (std::size_t nl = text.find('\n'); nl != std::string::npos; nl = text.find('\n', start)) {
-      out.write(text.data() + start, static_cast<std::streamsize>(nl + 1 - start));
-      out << "  ";
-      start = nl + 1;
-    }
-    out.write(text.data() + start, static_cast<std::streamsize>(text.size() - start));
+void IndexWriter::add(const ClipAnnotation& clip) {
+  const std::string text = clip_to_json(clip).dump(1);
+  out << (clips_written == 0 ? "{\n \"clips\": [\n  " : ",\n  ");
+  std::size_t start = 0;
+  for (std::size_t nl = text.find('\n'); nl != std::string::npos; nl = text.find('\n', start)) {
+    out.write(text.data() + start, static_cast<std::streamsize>(nl + 1 - start));
+    out << "  ";
+    start = nl + 1;
   }
-  out << (index.clips.empty() ? "]" : "\n ]");
-  const std::string header = index_header(index).dump(1);  // "{\n \"options\": ...}"
-  out << ",\n" << std::string_view(header).substr(2) << "\n";
+  out.write(text.data() + start, static_cast<std::streamsize>(text.size() - start));
+  ++clips_written;
+}
+
+void IndexWriter::finish(const MotionIndex& header) {
+  out << (clips_written == 0 ? "{\n \"clips\": []" : "\n ]");
+  const std::string rest = index_header(header).dump(1);  // "{\n \"options\": ...}"
+  out << ",\n" << std::string_view(rest).substr(2) << "\n";
+}
+
+void write_index(const MotionIndex& index, std::ostream& out) {
+  IndexWriter writer{out};
+  for (const ClipAnnotation& clip : index.clips) writer.add(clip);
+  writer.finish(index);
 }
 
 std::string index_to_json(const MotionIndex& index) {
@@ -404,28 +411,63 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
     files.push_back({it->path(), std::move(relative), ec ? 0 : size});
   }
   std::sort(files.begin(), files.end(), [](const File& a, const File& b) { return a.relative < b.relative; });
+  const bool streaming = static_cast<bool>(options.on_clip);
   // Largest first: the last files handed out are the small ones, so no thread is left with a big one.
+  // Streaming hands clips over in path order, so it takes them in path order.
   std::vector<std::size_t> queue(files.size());
   for (std::size_t k = 0; k < queue.size(); ++k) queue[k] = k;
-  std::stable_sort(queue.begin(), queue.end(),
-                   [&](std::size_t a, std::size_t b) { return files[a].size_bytes > files[b].size_bytes; });
+  if (!streaming)
+    std::stable_sort(queue.begin(), queue.end(),
+                     [&](std::size_t a, std::size_t b) { return files[a].size_bytes > files[b].size_bytes; });
 
   const MotionIndex* previous = options.previous;
   const bool same_options = previous && previous->method == options.beats.method &&
                             previous->window_s == options.beats.window_s;
+  // Streaming: a clip taken may run at most kWindow clips ahead of the next one to hand over, so at most
+  // kWindow finished clips wait in memory whatever the number of files.
+  constexpr std::size_t kWindow = 64;
   const int total = static_cast<int>(files.size());
-  std::vector<ClipAnnotation> clips(files.size());
-  std::vector<char> reused(files.size(), 0);
+  AnnotateResult result;
+  std::vector<ClipAnnotation> clips(streaming ? kWindow : files.size());
+  std::vector<char> ready(streaming ? kWindow : 0, 0);
+  std::size_t handed_over = 0;
   std::atomic<std::size_t> next{0};
-  std::mutex progress_mutex;
+  std::mutex mutex;  // guards everything below `next`, result's counts, progress and on_clip
+  std::condition_variable window_moved;
   int done = 0;
+
+  auto finish = [&](std::size_t k, ClipAnnotation&& clip, bool was_reused) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!clip.error.empty()) ++result.failed;
+    else if (was_reused) ++result.reused;
+    else ++result.annotated;
+    if (!streaming) {
+      clips[k] = std::move(clip);
+    } else {
+      clips[k % kWindow] = std::move(clip);
+      ready[k % kWindow] = 1;
+      for (std::size_t slot = handed_over % kWindow; ready[slot]; slot = handed_over % kWindow) {
+        options.on_clip(clips[slot]);
+        clips[slot] = ClipAnnotation{};
+        ready[slot] = 0;
+        ++handed_over;
+      }
+      window_moved.notify_all();
+    }
+    if (options.progress) options.progress(++done, total);
+  };
 
   auto work = [&]() {
     std::string bytes;  // one buffer per thread, grown to the largest file
     for (std::size_t q = next++; q < queue.size(); q = next++) {
       const std::size_t k = queue[q];
+      if (streaming) {
+        std::unique_lock<std::mutex> lock(mutex);
+        window_moved.wait(lock, [&] { return k < handed_over + kWindow; });
+      }
       const File& file = files[k];
       ClipAnnotation clip;
+      bool was_reused = false;
       const ClipAnnotation* old = same_options ? previous->find(file.relative) : nullptr;
       if (old && !old->error.empty()) old = nullptr;  // a failed file is always retried
       try {
@@ -433,12 +475,12 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
         const std::int64_t mtime = mtime_ns_of(file.path);
         if (old && old->size_bytes == size && old->mtime_ns == mtime) {
           clip = *old;
-          reused[k] = 1;
+          was_reused = true;
         } else {
           read_file_bytes(file.path, bytes);
           if (old && old->size_bytes == bytes.size() && old->content_hash == content_hash(bytes)) {
             clip = *old;
-            reused[k] = 1;
+            was_reused = true;
           } else {
             clip = annotate_text(bytes, file.path.string(), options.beats);
           }
@@ -451,11 +493,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
         clip.error = e.what();
       }
       clip.path = file.relative;
-      clips[k] = std::move(clip);
-      if (options.progress) {
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        options.progress(++done, total);
-      }
+      finish(k, std::move(clip), was_reused);
     }
   };
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency());
@@ -465,7 +503,6 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
   work();
   for (std::thread& t : threads) t.join();
 
-  AnnotateResult result;
   result.index.method = options.beats.method;
   result.index.window_s = options.beats.window_s;
   if (sharded) {
@@ -473,12 +510,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
     result.index.shard.count = options.shard_count;
     result.index.shard.directory = fs::weakly_canonical(fs::absolute(directory)).generic_string();
   }
-  result.index.clips = std::move(clips);
-  for (std::size_t k = 0; k < result.index.clips.size(); ++k) {
-    if (!result.index.clips[k].error.empty()) ++result.failed;
-    else if (reused[k]) ++result.reused;
-    else ++result.annotated;
-  }
+  if (!streaming) result.index.clips = std::move(clips);
   return result;
 }
 

@@ -73,6 +73,15 @@ struct MotionIndex {
 // the field ("index.json: clips[3].tempo_bpm: expected a number") for malformed or unsupported input.
 std::string index_to_json(const MotionIndex& index);
 void write_index(const MotionIndex& index, std::ostream& out);
+
+// write_index a clip at a time: add() the clips in path order, then finish() once with the index's
+// options and shard (header.clips is not read).
+struct IndexWriter {
+  std::ostream& out;
+  std::size_t clips_written = 0;
+  void add(const ClipAnnotation& clip);
+  void finish(const MotionIndex& header);
+};
 MotionIndex index_from_json(const std::string& text, const std::string& name);
 
 // Reads / writes an index file. load_index throws IoError if it cannot be read, ParseError as above;
@@ -108,6 +117,10 @@ struct AnnotateOptions {
   int shard_count = 0;               // (shard_of); 0: every file, a whole index
   // Called after each clip (done of total), from worker threads but never concurrently.
   std::function<void(int done, int total)> progress;
+  // When set, each clip is handed here in path order as soon as it and every clip before it are done
+  // (from worker threads, never concurrently; must not throw), and the result's index.clips stays
+  // empty: memory then holds a bounded window of clips, not the whole index (IndexWriter::add fits).
+  std::function<void(const ClipAnnotation& clip)> on_clip;
 };
 
 struct AnnotateResult {
@@ -120,8 +133,9 @@ struct AnnotateResult {
 // Annotates every *.bvh (case-insensitive extension) below `directory`, in parallel. A clip in
 // `previous` with the same path, size and mtime (and the same method and window) is re-used without
 // reading the file; one whose bytes hash the same is re-used after reading. A file that fails keeps its
-// error in the index; the others are still annotated. Memory is bounded by `jobs` clips at a time.
-// Files are handed to the threads largest first, so the threads finish together. With shard_count > 0
+// error in the index; the others are still annotated.
+// Files are handed to the threads largest first, so the threads finish together (in path order with
+// on_clip). With shard_count > 0
 // only the shard's files are annotated and the index records the shard (a part for merge_index_parts).
 // Throws IoError if `directory` is not a readable directory, ParameterError for bad options (including
 // a shard outside 0 <= shard_index < shard_count).

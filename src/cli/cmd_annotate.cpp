@@ -53,6 +53,8 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {index, count};
 }
 
+int total_seen(const motion::AnnotateResult& result) { return result.annotated + result.reused + result.failed; }
+
 void report_failures(const motion::MotionIndex& index) {
   for (const motion::ClipAnnotation& clip : index.clips)
     if (!clip.error.empty()) std::cerr << "error: " << clip.error << "\n";
@@ -112,12 +114,23 @@ int run_annotate(const AnnotateCliOptions& options) {
                 << std::string(static_cast<std::size_t>(kWidth - filled), '.') << "] " << done << "/" << total
                 << std::flush;
     };
-  const motion::AnnotateResult result = motion::annotate_directory(options.directory, o);
-  if (tty && !result.index.clips.empty()) std::cerr << "\n";
-  motion::save_index(result.index, output);
-  report_failures(result.index);
+  // The index goes to the file clip by clip as the clips finish (memory independent of the file count);
+  // the temporary file only replaces the old index once complete.
+  std::vector<std::string> failures;
+  motion::AnnotateResult result;
+  write_file_atomically(output, [&](std::ostream& out) {
+    motion::IndexWriter writer{out};
+    o.on_clip = [&](const motion::ClipAnnotation& clip) {
+      writer.add(clip);
+      if (!clip.error.empty()) failures.push_back(clip.error);
+    };
+    result = motion::annotate_directory(options.directory, o);
+    writer.finish(result.index);
+  });
+  if (tty && total_seen(result) > 0) std::cerr << "\n";
+  for (const std::string& failure : failures) std::cerr << "error: " << failure << "\n";
   std::cout << "annotated " << result.annotated << ", re-used " << result.reused << ", failed " << result.failed
-            << " of " << result.index.clips.size() << " clips -> " << output.string() << "\n";
+            << " of " << total_seen(result) << " clips -> " << output.string() << "\n";
   return result.failed > 0 ? kExitBadInput : kExitOk;
 }
 

@@ -1,4 +1,5 @@
 // The motion database index: annotate a directory of synthetic BVH clips, JSON round trip, re-use.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -6,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -171,10 +173,18 @@ TEST_CASE("index validation names the file and the field", "[motion][annotation]
 
 namespace {
 
+// "prefix" + number + suffix (built by appending: `"x" + std::to_string(i)` trips GCC 12's false
+// -Wrestrict positive).
+std::string numbered(const char* prefix, int number, const char* suffix = "") {
+  std::string out(prefix);
+  out.append(std::to_string(number)).append(suffix);
+  return out;
+}
+
 // A directory of 12 small clips (one broken), with varying strides and frame rates.
 void write_shard_database(const fs::path& dir) {
   for (int i = 0; i < 11; ++i)
-    write_text(dir / ("d" + std::to_string(i % 3)) / ("clip" + std::to_string(i) + ".bvh"),
+    write_text(dir / numbered("d", i % 3) / numbered("clip", i, ".bvh"),
                swing_bvh(i % 2 ? 30.0 : 60.0, 3.0 + 0.25 * i, 0.8 + 0.05 * i));
   write_text(dir / "broken.bvh", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n");
 }
@@ -200,7 +210,7 @@ TEST_CASE("shards 1..4 merged give the single run's index, bit for bit", "[motio
     std::size_t clips = 0;
     for (int i = count - 1; i >= 0; --i) {  // any order of the parts
       parts.push_back(annotate_shard(dir.path, i, count));
-      names.push_back("part-" + std::to_string(i) + ".json");
+      names.push_back(numbered("part-", i, ".json"));
       CHECK(parts.back().shard.count == count);
       for (const ClipAnnotation& c : parts.back().clips) CHECK(shard_of(c.path, count) == i);
       clips += parts.back().clips.size();
@@ -217,7 +227,7 @@ TEST_CASE("a file's shard depends on its path alone", "[motion][annotation][shar
   CHECK(shard_of("a/b.bvh", 1) == 0);
   int spread[4] = {0, 0, 0, 0};
   for (int i = 0; i < 400; ++i) {
-    const std::string path = "d/" + std::to_string(i) + ".bvh";
+    const std::string path = numbered("d/", i, ".bvh");
     const int s = shard_of(path, 4);
     REQUIRE(s >= 0);
     REQUIRE(s < 4);
@@ -242,7 +252,7 @@ TEST_CASE("merge refuses parts that do not make one whole run", "[motion][annota
   const MotionIndex p0 = annotate_shard(dir.path, 0, 2), p1 = annotate_shard(dir.path, 1, 2);
   auto merge = [](std::vector<MotionIndex> parts) {
     std::vector<std::string> names;
-    for (std::size_t i = 0; i < parts.size(); ++i) names.push_back("p" + std::to_string(i) + ".json");
+    for (std::size_t i = 0; i < parts.size(); ++i) names.push_back(numbered("p", static_cast<int>(i), ".json"));
     return merge_index_parts(parts, names);
   };
   CHECK(merge({p0, p1}).clips.size() == 12);
@@ -287,4 +297,29 @@ TEST_CASE("the streamed index is the whole document's dump, an empty index too",
     CHECK(out.str() == nlohmann::json::parse(out.str()).dump(1) + "\n");  // one document, nlohmann's layout
     CHECK(index_to_json(index_from_json(out.str(), "i.json")) == out.str());
   }
+}
+
+TEST_CASE("streamed annotation hands clips over in path order through a bounded window", "[motion][annotation]") {
+  test::TempDir dir;
+  for (int i = 0; i < 150; ++i)  // more files than the window holds, of varying sizes
+    write_text(dir / numbered("c", i % 7) / numbered("", i, ".bvh"), swing_bvh(30, 1.0 + 0.1 * (i % 5), 0.9));
+  write_text(dir / "c3/broken.bvh", "HIERARCHY\n");
+  const AnnotateResult whole = annotate_directory(dir.path);
+  AnnotateOptions o;
+  o.jobs = 3;
+  std::ostringstream out;
+  IndexWriter writer{out};
+  std::vector<std::string> paths;
+  o.on_clip = [&](const ClipAnnotation& clip) {
+    paths.push_back(clip.path);
+    writer.add(clip);
+  };
+  const AnnotateResult streamed = annotate_directory(dir.path, o);
+  writer.finish(streamed.index);
+  CHECK(streamed.index.clips.empty());
+  CHECK(streamed.annotated == 150);
+  CHECK(streamed.failed == 1);
+  REQUIRE(paths.size() == 151);
+  CHECK(std::is_sorted(paths.begin(), paths.end()));
+  CHECK(out.str() == index_to_json(whole.index));
 }
