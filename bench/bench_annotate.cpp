@@ -55,12 +55,12 @@ struct Stages {
 // One pass of every stage over every file, one thread; frames and bytes counted on the way.
 Stages run_stages(const std::vector<fs::path>& files, double& out_frames, double& out_bytes) {
   Stages s;
-  std::string bytes;
+  std::string buffer;
   cm::MotionIndex index;
   out_frames = out_bytes = 0;
   for (const fs::path& file : files) {
     double t0 = thread_cpu_seconds();
-    cm::read_file_bytes(file, bytes);
+    const std::string_view bytes = cm::read_file_bytes(file, buffer);
     double t1 = thread_cpu_seconds();
     const std::string hash = cm::content_hash(bytes);
     double t2 = thread_cpu_seconds();
@@ -101,9 +101,9 @@ double read_and_parse(const std::vector<fs::path>& files, int jobs) {
   std::atomic<std::size_t> next{0};
   std::atomic<long> frames{0};
   auto work = [&] {
-    std::string bytes;
+    std::string buffer;
     for (std::size_t k = next++; k < order.size(); k = next++) {
-      cm::read_file_bytes(files[order[k]], bytes);
+      const std::string_view bytes = cm::read_file_bytes(files[order[k]], buffer);
       frames += cm::parse_bvh(bytes, files[order[k]].string()).frame_count();
     }
   };
@@ -186,8 +186,8 @@ int main(int argc, char** argv) {
     std::printf("  total  %7.3f s         %10.0f frames/s per core\n", m.total(), frames / m.total());
   } else {
     for (const fs::path& f : files) {
-      std::string b;
-      cm::read_file_bytes(f, b);
+      std::string buffer;
+      const std::string_view b = cm::read_file_bytes(f, buffer);
       bytes += static_cast<double>(b.size());
       frames += cm::parse_bvh(b, f.string()).frame_count();
     }

@@ -200,7 +200,7 @@ std::int64_t mtime_ns_of(const std::filesystem::path& path) {
 
 std::string read_bytes(const std::filesystem::path& path) {
   std::string bytes;
-  read_file_bytes(path, bytes);
+  bytes.resize(read_file_bytes(path, bytes).size());
   return bytes;
 }
 
@@ -212,7 +212,7 @@ bool is_bvh(const std::filesystem::path& path) {
 
 }  // namespace
 
-void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes) {
+std::string_view read_file_bytes(const std::filesystem::path& path, std::string& buffer) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw IoError(path.string() + ": cannot open for reading: " + std::strerror(errno));
   struct stat info {};
@@ -221,13 +221,14 @@ void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes) 
     ::close(fd);
     throw IoError(path.string() + ": cannot read its size: " + std::strerror(error));
   }
-  // One read per file: the size from fstat, then a short read (file shrinking) or more bytes (growing)
-  // are handled by reading until the end.
-  out_bytes.resize(static_cast<std::size_t>(info.st_size));
+  // The buffer only grows (std::string zero-fills what it grows by), so a loop over files fills it
+  // once, not once per file. Read until the end: the file may have grown since fstat.
+  const auto expected = static_cast<std::size_t>(info.st_size);
+  if (buffer.size() < expected + 1) buffer.resize(expected + 1);
   std::size_t done = 0;
   while (true) {
-    if (done == out_bytes.size()) out_bytes.resize(std::max<std::size_t>(4096, 2 * out_bytes.size()));
-    const ssize_t got = ::read(fd, out_bytes.data() + done, out_bytes.size() - done);
+    if (done == buffer.size()) buffer.resize(2 * buffer.size());
+    const ssize_t got = ::read(fd, buffer.data() + done, buffer.size() - done);
     if (got < 0 && errno == EINTR) continue;
     if (got < 0) {
       const int error = errno;
@@ -238,7 +239,7 @@ void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes) 
     done += static_cast<std::size_t>(got);
   }
   ::close(fd);
-  out_bytes.resize(done);
+  return std::string_view(buffer.data(), done);
 }
 
 int MotionIndex::failure_count() const {
@@ -458,7 +459,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
   };
 
   auto work = [&]() {
-    std::string bytes;  // one buffer per thread, grown to the largest file
+    std::string buffer;  // one per thread, grown to the largest file
     for (std::size_t q = next++; q < queue.size(); q = next++) {
       const std::size_t k = queue[q];
       if (streaming) {
@@ -477,7 +478,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
           clip = *old;
           was_reused = true;
         } else {
-          read_file_bytes(file.path, bytes);
+          const std::string_view bytes = read_file_bytes(file.path, buffer);
           if (old && old->size_bytes == bytes.size() && old->content_hash == content_hash(bytes)) {
             clip = *old;
             was_reused = true;
@@ -540,18 +541,17 @@ MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::
     const std::string against = " differs from " + names[0] + "'s ";
     if (part.schema_version != first.schema_version)
       throw Error(names[p] + ": schema_version " + std::to_string(part.schema_version) + against +
-                           std::to_string(first.schema_version));
+                  std::to_string(first.schema_version));
     if (part.method != first.method || part.window_s != first.window_s)
       throw Error(names[p] + ": options (" + options_text(part) + ")" + against + "(" + options_text(first) + ")");
     if (part.shard.directory != first.shard.directory)
       throw Error(names[p] + ": directory " + part.shard.directory + against + first.shard.directory);
     if (part.shard.count != count)
-      throw Error(names[p] + ": shard count " + std::to_string(part.shard.count) + against +
-                           std::to_string(count));
+      throw Error(names[p] + ": shard count " + std::to_string(part.shard.count) + against + std::to_string(count));
     int& owner = part_of_shard[static_cast<std::size_t>(part.shard.index)];
     if (owner >= 0)
       throw Error(names[p] + ": shard " + shard_text(part.shard.index, count) + " overlaps " +
-                           names[static_cast<std::size_t>(owner)] + " (the same shard twice)");
+                  names[static_cast<std::size_t>(owner)] + " (the same shard twice)");
     owner = static_cast<int>(p);
   }
   std::string missing;
@@ -572,8 +572,8 @@ MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::
     for (const ClipAnnotation& clip : parts[p].clips) {
       const int shard = shard_of(clip.path, count);
       if (shard != parts[p].shard.index)
-        throw Error(names[p] + ": clip " + clip.path + " belongs to shard " + shard_text(shard, count) +
-                             ", not " + shard_text(parts[p].shard.index, count));
+        throw Error(names[p] + ": clip " + clip.path + " belongs to shard " + shard_text(shard, count) + ", not " +
+                    shard_text(parts[p].shard.index, count));
       merged.clips.push_back(clip);
       source.push_back(p);
     }
@@ -584,9 +584,9 @@ MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::
   std::vector<ClipAnnotation> sorted;
   sorted.reserve(order.size());
   for (std::size_t i = 0; i < order.size(); ++i) {
-    if (i > 0 && merged.clips[order[i]].path == merged.clips[order[i - 1]].path)
+    if (i > 0 && merged.clips[order[i]].path == sorted.back().path)  // order[i - 1] is moved from
       throw Error(names[source[order[i]]] + ": clip " + merged.clips[order[i]].path + " is also in " +
-                           names[source[order[i - 1]]]);
+                  names[source[order[i - 1]]]);
     sorted.push_back(std::move(merged.clips[order[i]]));
   }
   merged.clips = std::move(sorted);

@@ -105,9 +105,10 @@ std::string clip_to_json_text(const ClipAnnotation& clip);
 // An index written with another hash (session 1 used "fnv1a64:") simply re-annotates its clips once.
 std::string content_hash(std::string_view bytes);
 
-// Reads the whole file into out_bytes, re-using its capacity (one allocation per thread, not per clip,
-// when called in a loop). Throws IoError naming the file.
-void read_file_bytes(const std::filesystem::path& path, std::string& out_bytes);
+// Reads the whole file into `buffer` (grown when too small, never shrunk, so a loop over files
+// allocates once per thread, not per clip) and returns a view of its bytes there, valid until the
+// buffer's next use. Throws IoError naming the file.
+std::string_view read_file_bytes(const std::filesystem::path& path, std::string& buffer);
 
 struct AnnotateOptions {
   MotionBeatOptions beats;

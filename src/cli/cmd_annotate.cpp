@@ -82,6 +82,9 @@ int run_annotate(const AnnotateCliOptions& options) {
   namespace fs = std::filesystem;
   if (!options.merge.empty()) return run_merge(options);
   if (options.directory.empty()) throw ParameterError("annotate: DIR is required (or --merge PART.json...)");
+  std::error_code ec;
+  // Before the output's temporary file is created (its folder may be DIR).
+  if (!fs::is_directory(options.directory, ec)) throw IoError(options.directory + ": not a directory");
   motion::AnnotateOptions o;
   o.beats = beat_options(options.method, options.window_s, 0);
   o.jobs = options.jobs;
@@ -96,7 +99,6 @@ int run_annotate(const AnnotateCliOptions& options) {
     throw ParameterError("annotate: -o " + output.string() + " must not be a .bvh file");
 
   motion::MotionIndex previous;
-  std::error_code ec;
   if (fs::exists(output, ec)) {
     try {
       previous = motion::load_index(output);

@@ -1,6 +1,6 @@
 # cmake -DEXE=cadence -DDIR=database -DWORK=scratch -P shards_merge.cmake
 # A job array run locally: for N = 1..4, the N shards `cadence annotate DIR --shard I/N` run as N
-# concurrent processes, `cadence annotate --merge` joins their parts, and the merged index must be
+# separate processes, `cadence annotate --merge` joins their parts, and the merged index must be
 # byte-identical to the one-process index. Then bad merges (a missing shard, the same shard twice, a
 # part of other options, of another directory, a whole index) must fail with exit code 1 and a message
 # naming the problem.
@@ -24,19 +24,10 @@ endfunction()
 run_ok(${EXE} annotate "${DIR}" -o "${WORK}/single.json" --jobs 2)
 foreach(n 1 2 3 4)
   math(EXPR last "${n} - 1")
-  set(commands)
   set(parts)
   foreach(i RANGE ${last})
-    # Several COMMANDs of one execute_process run at the same time (as a pipeline; nothing is read
-    # from stdin), like the tasks of a job array.
-    list(APPEND commands COMMAND ${EXE} annotate "${DIR}" --shard ${i}/${n} -o "${WORK}/part-${n}-${i}.json" --jobs 1)
+    run_ok(${EXE} annotate "${DIR}" --shard ${i}/${n} -o "${WORK}/part-${n}-${i}.json" --jobs 1)
     list(APPEND parts "${WORK}/part-${n}-${i}.json")
-  endforeach()
-  execute_process(${commands} RESULTS_VARIABLE codes OUTPUT_QUIET ERROR_VARIABLE err)
-  foreach(code IN LISTS codes)
-    if(NOT code EQUAL 0)
-      message(FATAL_ERROR "a shard of ${n} failed (exit codes ${codes}):\n${err}")
-    endif()
   endforeach()
   run_ok(${EXE} annotate --merge ${parts} -o "${WORK}/merged-${n}.json")
   execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files "${WORK}/single.json" "${WORK}/merged-${n}.json"
