@@ -3,8 +3,8 @@
 //     the clips (read, content hash, BVH parse, FK + heading removal, ST-PCA beats, the index's JSON);
 //  2. floor: reading and parsing every file alone (no analysis), 1 and 2 threads: the least annotate
 //     can cost;
-//  3. annotate_directory end to end (from the files, no re-use, the index written to a temporary file),
-//     1 and 2 threads: wall, CPU, frames/s, and the 1 -> 2 thread ratio.
+//  3. annotate_directory end to end as `cadence annotate` runs it (from the files, no re-use, the index
+//     streamed to a temporary file), 1 and 2 threads: wall, CPU, frames/s, and the 1 -> 2 thread ratio.
 // Wall figures depend on what else the machine runs; CPU time per stage does not (much).
 //
 //   bench_annotate [--repeats N] [--skip-stages] [--annotate-only] [DIR]
@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -89,8 +90,12 @@ Stages run_stages(const std::vector<fs::path>& files, double& out_frames, double
   return s;
 }
 
-// Reads and parses every file with `jobs` threads (largest first); returns the wall time.
-double read_and_parse(const std::vector<fs::path>& files, int jobs) {
+struct Run {
+  double wall = 0, cpu = 0;  // seconds; cpu: of the whole process (all threads)
+};
+
+// Reads and parses every file with `jobs` threads (largest first).
+Run read_and_parse(const std::vector<fs::path>& files, int jobs) {
   std::vector<std::size_t> order(files.size());
   std::vector<std::uintmax_t> sizes(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) {
@@ -107,26 +112,27 @@ double read_and_parse(const std::vector<fs::path>& files, int jobs) {
       frames += cm::parse_bvh(bytes, files[order[k]].string()).frame_count();
     }
   };
-  const double t0 = wall_seconds();
+  const double t0 = wall_seconds(), c0 = process_cpu_seconds();
   std::vector<std::thread> threads;
   for (int t = 1; t < jobs; ++t) threads.emplace_back(work);
   work();
   for (std::thread& t : threads) t.join();
   g_sink = g_sink + static_cast<double>(frames.load());
-  return wall_seconds() - t0;
+  return {wall_seconds() - t0, process_cpu_seconds() - c0};
 }
 
-struct Run {
-  double wall = 0, cpu = 0;
-};
-
+// As `cadence annotate` does it: the index streamed to its file as the clips finish.
 Run annotate_once(const fs::path& dir, int jobs) {
   cm::AnnotateOptions o;
   o.jobs = jobs;
   const fs::path out = fs::temp_directory_path() / ("cadence-bench-annotate-" + std::to_string(::getpid()) + ".json");
   const double t0 = wall_seconds(), c0 = process_cpu_seconds();
+  std::ofstream file(out, std::ios::binary);
+  cm::IndexWriter writer{file};
+  o.on_clip = [&](const cm::ClipAnnotation& clip) { writer.add(clip); };
   const cm::AnnotateResult result = cm::annotate_directory(dir, o);
-  cm::save_index(result.index, out);
+  writer.finish(result.index);
+  file.close();
   const Run run{wall_seconds() - t0, process_cpu_seconds() - c0};
   std::error_code ec;
   fs::remove(out, ec);
@@ -193,13 +199,17 @@ int main(int argc, char** argv) {
     }
   }
 
-  double floor_2 = 0, annotate_1 = 0, annotate_2 = 0;
+  double floor_2 = 0, floor_cpu = 0, annotate_1 = 0, annotate_2 = 0, annotate_cpu = 0;
   for (int jobs : {1, 2}) {
-    std::vector<double> walls;
-    for (int r = 0; r < repeats; ++r) walls.push_back(read_and_parse(files, jobs));
-    const double t = median(walls);
-    if (jobs == 2) floor_2 = t;
-    std::printf("read + parse only, %d thread(s): %.3f s wall (%.0f frames/s)\n", jobs, t, frames / t);
+    std::vector<double> walls, cpus;
+    for (int r = 0; r < repeats; ++r) {
+      const Run run = read_and_parse(files, jobs);
+      walls.push_back(run.wall);
+      cpus.push_back(run.cpu);
+    }
+    const double t = median(walls), c = median(cpus);
+    if (jobs == 2) floor_2 = t, floor_cpu = c;
+    std::printf("read + parse only, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU\n", jobs, t, frames / t, c);
   }
   for (int jobs : {1, 2}) {
     std::vector<double> walls, cpus;
@@ -210,12 +220,13 @@ int main(int argc, char** argv) {
     }
     const double t = median(walls), c = median(cpus);
     (jobs == 1 ? annotate_1 : annotate_2) = t;
-    std::printf("annotate_directory + save_index, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU (%.0f "
+    if (jobs == 2) annotate_cpu = c;
+    std::printf("annotate_directory streaming the index, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU (%.0f "
                 "frames/s per core)\n",
                 jobs, t, frames / t, c, frames / c);
   }
-  std::printf("1 -> 2 threads: %.2fx wall; annotate / (read + parse) on 2 threads: %.2fx; peak RSS %.1f MB "
-              "(whole bench)\n",
-              annotate_1 / annotate_2, annotate_2 / floor_2, peak_rss_mb());
+  std::printf("1 -> 2 threads: %.2fx wall; annotate / (read + parse) on 2 threads: %.2fx wall, %.2fx CPU; peak "
+              "RSS %.1f MB (whole bench)\n",
+              annotate_1 / annotate_2, annotate_2 / floor_2, annotate_cpu / floor_cpu, peak_rss_mb());
   return 0;
 }
