@@ -199,34 +199,32 @@ int main(int argc, char** argv) {
     }
   }
 
-  double floor_2 = 0, floor_cpu = 0, annotate_1 = 0, annotate_2 = 0, annotate_cpu = 0;
-  for (int jobs : {1, 2}) {
+  // Median wall and median CPU time of `repeats` runs of run().
+  auto median_run = [&](auto&& run) {
     std::vector<double> walls, cpus;
     for (int r = 0; r < repeats; ++r) {
-      const Run run = read_and_parse(files, jobs);
-      walls.push_back(run.wall);
-      cpus.push_back(run.cpu);
+      const Run one = run();
+      walls.push_back(one.wall);
+      cpus.push_back(one.cpu);
     }
-    const double t = median(walls), c = median(cpus);
-    if (jobs == 2) floor_2 = t, floor_cpu = c;
-    std::printf("read + parse only, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU\n", jobs, t, frames / t, c);
+    return Run{median(walls), median(cpus)};
+  };
+  Run floor_runs[2], annotate_runs[2];
+  for (int jobs : {1, 2}) {
+    const Run m = floor_runs[jobs - 1] = median_run([&] { return read_and_parse(files, jobs); });
+    std::printf("read + parse only, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU\n", jobs, m.wall,
+                frames / m.wall, m.cpu);
   }
   for (int jobs : {1, 2}) {
-    std::vector<double> walls, cpus;
-    for (int r = 0; r < repeats; ++r) {
-      const Run run = annotate_once(dir, jobs);
-      walls.push_back(run.wall);
-      cpus.push_back(run.cpu);
-    }
-    const double t = median(walls), c = median(cpus);
-    (jobs == 1 ? annotate_1 : annotate_2) = t;
-    if (jobs == 2) annotate_cpu = c;
+    const Run m = annotate_runs[jobs - 1] = median_run([&] { return annotate_once(dir, jobs); });
     std::printf("annotate_directory streaming the index, %d thread(s): %.3f s wall (%.0f frames/s), %.3f s CPU (%.0f "
                 "frames/s per core)\n",
-                jobs, t, frames / t, c, frames / c);
+                jobs, m.wall, frames / m.wall, m.cpu, frames / m.cpu);
   }
   std::printf("1 -> 2 threads: %.2fx wall; annotate / (read + parse) on 2 threads: %.2fx wall, %.2fx CPU; peak "
               "RSS %.1f MB (whole bench)\n",
-              annotate_1 / annotate_2, annotate_2 / floor_2, annotate_cpu / floor_cpu, peak_rss_mb());
+              annotate_runs[0].wall / annotate_runs[1].wall, annotate_runs[1].wall / floor_runs[1].wall,
+              annotate_runs[1].cpu / floor_runs[1].cpu,
+              peak_rss_mb());
   return 0;
 }
