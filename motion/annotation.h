@@ -14,8 +14,8 @@
 //                  "component": 1, "window_s": 1.02,        the ST-PCA window used (median over frames)
 //                  "beat_frames": [...], "beat_times_s": [...], "coarse_beat_frames": [...],
 //                  "sections": [ { "start_s", "end_s", "tempo_bpm", "confidence" } ],
-//                  "energy_per_beat": [...] } ] ,            clips sorted by path
-//     "shard": { "index": 0, "count": 4, "directory": "/data/mocap" } }   only in a shard's part (below)
+//                  "energy_per_beat": [...] } ],             clips sorted by path
+//     "shard": { "index": 0, "count": 4, "directory": "/data/mocap" } }   only in a shard's part (ShardInfo)
 #pragma once
 
 #include <cstdint>
@@ -30,8 +30,7 @@
 
 namespace cadence::motion {
 
-// 2: the automatic window and beat tracking (session 3), and the clips' "window_s". An index of another
-// version is not read (the CLI then annotates every clip again).
+// The index's schema version (its history: CHANGELOG.md). An index of another version is not read (the CLI then annotates every clip again).
 constexpr int kIndexSchemaVersion = 2;
 
 struct ClipAnnotation {
@@ -82,6 +81,7 @@ struct IndexWriter {
   void add(const ClipAnnotation& clip);
   void finish(const MotionIndex& header);
 };
+
 MotionIndex index_from_json(const std::string& text, const std::string& name);
 
 // Reads / writes an index file. load_index throws IoError if it cannot be read, ParseError as above;
@@ -102,7 +102,7 @@ ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats);
 std::string clip_to_json_text(const ClipAnnotation& clip);
 
 // The content hash used by the index: "xxh3-64:" + 16 lower-case hex digits (XXH3, 64 bit, xxHash).
-// An index written with another hash (session 1 used "fnv1a64:") simply re-annotates its clips once.
+// An index entry with another hash simply re-annotates its clip once.
 std::string content_hash(std::string_view bytes);
 
 // Reads the whole file into `buffer` (grown when too small, never shrunk, so a loop over files
@@ -134,11 +134,9 @@ struct AnnotateResult {
 // Annotates every *.bvh (case-insensitive extension) below `directory`, in parallel. A clip in
 // `previous` with the same path, size and mtime (and the same method and window) is re-used without
 // reading the file; one whose bytes hash the same is re-used after reading. A file that fails keeps its
-// error in the index; the others are still annotated.
-// Files are handed to the threads largest first, so the threads finish together (in path order with
-// on_clip). With shard_count > 0
-// only the shard's files are annotated and the index records the shard (a part for merge_index_parts).
-// Throws IoError if `directory` is not a readable directory, ParameterError for bad options (including
+// error in the index; the others are still annotated. Files are handed to the threads largest first,
+// so the threads finish together (in path order with on_clip). With shard_count > 0 only the shard's
+// files are annotated and the index records the shard (a part for merge_index_parts). Throws IoError if `directory` is not a readable directory, ParameterError for bad options (including
 // a shard outside 0 <= shard_index < shard_count).
 AnnotateResult annotate_directory(const std::filesystem::path& directory, const AnnotateOptions& options = {});
 
@@ -149,10 +147,10 @@ int shard_of(const std::string& relative_path, int shard_count);
 
 // Joins the parts of a job array (every shard 0 .. N - 1 of one directory, annotated with the same
 // options, each loaded from names[i]) into the whole index, equal to the one a single run writes.
-// Throws Error naming the part when a part is not a shard part, or its schema version,
-// options, directory or shard count differ from the first part's, when two parts are the same shard
-// or a shard is missing, or when a clip is in a part of another shard or in two parts; Error "merge: no
-// parts given" for none. names.size() == parts.size().
+// Throws Error naming the part when a part is not a shard part, or its schema version, options,
+// directory or shard count differ from the first part's, when two parts are the same shard or a shard
+// is missing, or when a clip is in a part of another shard or in two parts; Error "merge: no parts
+// given" for none. Requires names.size() == parts.size().
 MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::vector<std::string>& names);
 
 }  // namespace cadence::motion
