@@ -19,6 +19,11 @@ namespace {
 // 15 % in strength (full band or bass) are grouped in pairs, so the beat is the level above.
 constexpr double kTatumMidRatio = 0.10;
 constexpr double kAccentAlternation = 0.85;
+// Triple grouping (docs/music-analysis.md): the bass accent contrast of the beats at a period of three
+// beats must reach 0.5 and twice the contrast at a period of two for the level to count as the beat of a
+// triple meter, which the metrical check then leaves alone. Chosen on the tuning half of audio-dev2.
+constexpr double kTripleBassContrast = 0.5;
+constexpr double kTripleOverDuple = 2.0;
 // Metrical level (beats.h): midpoint ratios below which a level's midpoints count as empty and above which
 // as filled, the periodicity a relative level needs, the share of the current level's onset strength its
 // beats must reach, and the midpoint ratio a non-binary relative needs. Chosen on the tuning half of
@@ -68,6 +73,35 @@ double peak_near(const std::vector<double>& v, double frames_per_s, double t_s, 
   return mx;
 }
 
+// Accent contrast of beats at a grouping period of k beats in v: the mean strength of the strongest
+// phase (i mod k) less the mean of the other phases, over the strongest (0: no grouping, 1: only one
+// phase has onsets).
+double grouping_contrast(const std::vector<double>& v, double frames_per_s, const std::vector<double>& beats_s,
+                         std::size_t k, long reach) {
+  std::vector<double> sum(k, 0.0);
+  std::vector<double> count(k, 0.0);
+  for (std::size_t i = 0; i < beats_s.size(); ++i) {
+    sum[i % k] += peak_near(v, frames_per_s, beats_s[i], reach);
+    count[i % k] += 1.0;
+  }
+  for (std::size_t j = 0; j < k; ++j) sum[j] = count[j] > 0.0 ? sum[j] / count[j] : 0.0;
+  const auto strongest = static_cast<std::size_t>(std::max_element(sum.begin(), sum.end()) - sum.begin());
+  double rest = 0.0;
+  for (std::size_t j = 0; j < k; ++j)
+    if (j != strongest) rest += sum[j] / static_cast<double>(k - 1);
+  return sum[strongest] > 0.0 ? (sum[strongest] - rest) / sum[strongest] : 0.0;
+}
+
+// Triple grouping: the bass (kick, bass note) marks every third beat far more clearly than every other
+// one. Such a level is the beat of a triple meter (the bar is three of its beats, Klapuri, Eronen & Astola
+// 2006's measure level); halving it would put two bars' worth of beats in three.
+bool bass_groups_in_threes(const OnsetEnvelope& envelope, const std::vector<double>& beats_s, long reach) {
+  const std::vector<double>& low = envelope.low_values.empty() ? envelope.values : envelope.low_values;
+  const double triple = grouping_contrast(low, envelope.frames_per_s, beats_s, 3, reach);
+  const double duple = grouping_contrast(low, envelope.frames_per_s, beats_s, 2, reach);
+  return triple >= kTripleBassContrast && triple >= kTripleOverDuple * duple;
+}
+
 // The metrical check (see beats.h): does the tracked level look like the tatum, with the beat one level up?
 // Returns the phase (0 or 1) of the beats to keep, or -1 to keep the track as it is.
 int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
@@ -91,6 +125,7 @@ int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_
   const double ratio = [](const double* x) { return std::max(x[0], x[1]) > 0.0 ? std::min(x[0], x[1]) / std::max(x[0], x[1]) : 1.0; }(full);
   const double bass_ratio = [](const double* x) { return std::max(x[0], x[1]) > 0.0 ? std::min(x[0], x[1]) / std::max(x[0], x[1]) : 1.0; }(bass);
   if (mid / on >= kTatumMidRatio || std::min(ratio, bass_ratio) >= kAccentAlternation) return -1;
+  if (bass_groups_in_threes(envelope, beats_s, reach)) return -1;
   return bass[1] > bass[0] ? 1 : 0;
 }
 

@@ -25,6 +25,8 @@
 // beats alternate strong/weak (even and odd beats differ by > 15 % in summed onset strength, full band or
 // bass band). Then every other beat is kept, on the phase
 // with the stronger bass-band onsets (bass notes and kick drums mark beats), and the tempo is halved.
+// Not when the bass groups the beats in threes (bass accent contrast at a period of 3 beats >= 0.5 and
+// twice that at 2): the level is then the beat of a triple meter (Klapuri et al.'s measure level).
 // Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
 //
 // Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the summed relative contrast, on

@@ -62,6 +62,21 @@ TEST_CASE("triple meter: a waltz at 150 BPM is tracked at 150 with 3 beats per b
   CHECK(track.beats_per_bar == 3);
 }
 
+TEST_CASE("triple meter with a two-bar accent pattern: a waltz at 84 BPM is not halved", "[audio][beats][meter]") {
+  // Nothing sounds between the beats and the full-band accents fall on every other beat (beats 1 and 3 of
+  // one bar, 2 of the next), which alone reads as a tatum grouped in pairs; the kick on every bar start
+  // groups the beats in threes, so the level stays the beat (beats.h, "Metrical check").
+  const auto beats = cadence::test::beat_grid(0.3, 29.5, {84.0});
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
+  for (std::size_t i = 0; i < beats.size(); ++i) {
+    if (i % 3 == 0) add_kick(x, beats[i], 0.6);
+    cadence::test::add_click(x, kRate, beats[i], i % 2 == 0 ? 0.4 : 0.05, 3000.0);
+  }
+  const auto track = track_beats(onset_strength(x, kRate));
+  CHECK(track.tempo_bpm == Approx(84.0).epsilon(0.04));
+  CHECK(f_measure(beats, track) > 0.95);
+}
+
 TEST_CASE("accents on the off-beats do not move the beats: kick on the beat, loud hats between",
           "[audio][beats][meter][!mayfail]") {
   const auto beats = cadence::test::beat_grid(0.3, 29.5, {124.0});
