@@ -6,6 +6,7 @@ add_library(cadence_audio
   tempo.cpp
   beats.cpp
   analyze.cpp
+  structure.cpp
 )
 add_library(cadence::audio ALIAS cadence_audio)
 target_include_directories(cadence_audio PUBLIC
@@ -17,5 +18,5 @@ target_link_libraries(cadence_audio
   PRIVATE PkgConfig::SNDFILE kissfft::kissfft-float cadence_warnings)
 set_target_properties(cadence_audio PROPERTIES EXPORT_NAME audio POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_audio EXPORT cadenceTargets)
-install(FILES audio_file.h stft.h onset.h tempo.h beats.h analyze.h
+install(FILES audio_file.h stft.h onset.h tempo.h beats.h analyze.h structure.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/audio)

@@ -6,6 +6,7 @@ add_executable(tests_audio
   test_tempo.cpp
   test_beats.cpp
   test_analyze.cpp
+  test_structure.cpp
 )
 # libsndfile directly too: the decoding tests write FLAC / Ogg fixtures that cadence::audio only reads.
 target_link_libraries(tests_audio PRIVATE cadence::audio cadence_catch_main PkgConfig::SNDFILE cadence_warnings)
