@@ -24,9 +24,11 @@
 //      least min_novelty, each snapped to the nearest bar start (downbeat; the nearest beat without
 //      downbeats), at least min_section_bars bars from the song's first and last beat and from each other;
 //   6. labels: sections i < j are the same material when the mean similarity of their block (i, j) is
-//      within repeat_tolerance of the mean of their own blocks (i, i) and (j, j); a section takes the
-//      label of the earliest such section before it (repeat_of), else a new label. Labels count from 0
-//      in order of first appearance (0 = "A").
+//      within repeat_tolerance of the mean of their own blocks (i, i) and (j, j) (diagonals left out); a
+//      section takes the label of the most similar such section before it, else a new label. Labels count
+//      from 0 in order of first appearance (0 = "A"). Two neighbouring sections with the same label are
+//      one section (their boundary is dropped and the sections are labelled again): a boundary is a
+//      change of material, not the restart of a phrase.
 // Deliberate simplifications: no time-delay embedding and no spectral clustering (McFee & Ellis 2014's
 // Laplacian segmentation); the novelty kernel works at one scale.
 #pragma once
@@ -60,9 +62,9 @@ struct StructureOptions {
   double chroma_weight = 1.0;        // group weights in the similarity matrix, >= 0, not all 0
   double timbre_weight = 1.0;
   double rhythm_weight = 1.0;
-  double kernel_bars = 2.0;          // checkerboard half width in bars, [0.5, 32]
+  double kernel_bars = 4.0;          // checkerboard half width in bars, [0.5, 32]
   double min_section_bars = 2.0;     // shortest section, bars, [0.5, 64]
-  double min_novelty = 0.5;          // smallest novelty peak kept, standard deviations of the matrix, >= 0
+  double min_novelty = 0.8;          // smallest novelty peak kept, standard deviations of the matrix, >= 0
   double repeat_tolerance = 0.5;     // see 6., standard deviations of the matrix, >= 0
   int default_beats_per_bar = 4;     // bar length when the analysis has no downbeats, [1, 16]
 };
