@@ -266,3 +266,18 @@ TEST_CASE("structure: options are validated with the option's name", "[audio][st
   analysis.beat_times_s = {0.0, 0.5};
   REQUIRE_THROWS_WITH(cadence::audio::segment_structure(wrong, analysis), Catch::Contains("expected one row and column per beat (2)"));
 }
+
+TEST_CASE("structure: frame features do not depend on the block size", "[audio][structure]") {
+  const Song song = build_song({{&kPiano, 2, 120.0}, {&kSquare, 2, 120.0}});
+  cadence::audio::StructureFeatureProcessor whole(kRate), blocks(kRate);
+  whole.push(song.samples);
+  const std::span<const float> all(song.samples);
+  for (std::size_t i = 0; i < all.size(); i += 1000) blocks.push(all.subspan(i, std::min<std::size_t>(1000, all.size() - i)));
+  const auto a = whole.finish();
+  const auto b = blocks.finish();
+  REQUIRE(a.chroma.rows() == b.chroma.rows());
+  REQUIRE(a.chroma.rows() == static_cast<Eigen::Index>(song.samples.size() / 1103 + 1));  // hop round(22050 / 20) = 1103
+  CHECK((a.chroma - b.chroma).cwiseAbs().maxCoeff() == 0.0f);
+  CHECK((a.log_mel - b.log_mel).cwiseAbs().maxCoeff() == 0.0f);
+  CHECK(a.frames_per_s == Approx(kRate / 1103.0));
+}
