@@ -6,6 +6,7 @@ add_library(cadence_sync
   plan.cpp
   dance.cpp
   alignment.cpp
+  variety.cpp
 )
 add_library(cadence::sync ALIAS cadence_sync)
 target_include_directories(cadence_sync PUBLIC
@@ -18,7 +19,7 @@ set_target_properties(cadence_sync PROPERTIES EXPORT_NAME sync POSITION_INDEPEND
 install(TARGETS cadence_sync EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES segments.h time_warp.h blend.h plan.h dance.h alignment.h
+install(FILES segments.h time_warp.h blend.h plan.h dance.h alignment.h variety.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/sync)
 
 # ---- report (issue 6): metrics.{h,cpp}, report.{h,cpp} and the HTML template, embedded at build time

@@ -21,6 +21,7 @@
 #include "sync/alignment.h"
 #include "sync/blend.h"
 #include "sync/metrics.h"
+#include "sync/variety.h"
 
 namespace cadence::sync {
 namespace {
@@ -547,6 +548,20 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
   return db;
 }
 
+namespace {
+
+nlohmann::json variety_json(const VarietyMetrics& v, const std::vector<BeatClip>& clips) {
+  return {{"measured", "over the output frames: clips played, the largest share from one clip, the share whose "
+                       "source frame an earlier segment already played, the longest run of such frames"},
+          {"distinct_clips", v.distinct_clips},
+          {"top_clip", v.top_clip >= 0 ? nlohmann::json(clips[static_cast<std::size_t>(v.top_clip)].name) : nlohmann::json(nullptr)},
+          {"top_clip_share", v.top_clip_share},
+          {"repeated_source_share", v.repeated_source_share},
+          {"longest_repeat_s", v.longest_repeat_s}};
+}
+
+}  // namespace
+
 std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context) {
   using nlohmann::json;
   const auto& clips = result.database.clips;
@@ -617,6 +632,7 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
                                   {"replans", result.replans}}},
               {"warnings", result.warnings},
               {"total_cost", result.plan.total_cost},
+              {"variety", variety_json(dance_variety(result), result.database.clips)},
               {"segments", segments},
               {"transitions", transitions}};
   for (const BeatClip& clip : clips) out["usable_clips"].push_back(clip.name);
@@ -656,6 +672,11 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
     s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
       << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
   s << "\n";
+  const VarietyMetrics v = dance_variety(result);
+  s << "variety: " << v.distinct_clips << " distinct clips, top clip " << v.top_clip_share << " of the output";
+  if (v.top_clip >= 0) s << " (" << result.database.clips[static_cast<std::size_t>(v.top_clip)].name << ")";
+  s << ", " << v.repeated_source_share << " of frames re-play source frames, longest repeat " << std::setprecision(1)
+    << v.longest_repeat_s << " s\n" << std::setprecision(2);
   if (!result.plan.transitions.empty())
     s << "junction acceleration at most " << result.worst_junction_ratio << "x the source p99 after " << result.replans
       << (result.replans == 1 ? " re-plan" : " re-plans") << "; blend windows " << std::setprecision(2)

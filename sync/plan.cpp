@@ -45,8 +45,34 @@ void validate(const PlanOptions& o) {
   if (o.history_segments < 0) fail("history_segments must be >= 0");
   if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
   for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight,
-                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty})
+                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty, o.variety})
     if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
+  if (!(o.variety_decay >= 0.0 && o.variety_decay <= 1.0))
+    fail("variety_decay=" + std::to_string(o.variety_decay) + " must be in [0, 1]");
+  if (!(o.clip_budget_share > 0.0 && o.clip_budget_share <= 1.0))
+    fail("clip_budget_share=" + std::to_string(o.clip_budget_share) + " must be in (0, 1]");
+}
+
+// Overlap, in beats, of the source beat ranges [a0, a1] and [b0, b1] (beat intervals, not beats).
+int beat_overlap(int a0, int a1, int b0, int b1) { return std::max(0, std::min(a1, b1) - std::max(a0, b0)); }
+
+// One earlier segment of a path, as the variety term sees it.
+struct PlayedSpan {
+  int clip, first_beat, last_beat;
+};
+
+// The variety cost of a step of `seconds` output time over source beats [beat, beat + q] of `clip`,
+// given the earlier segments of the path, newest first, and the seconds the clip played before it.
+double variety_step_cost(const PlanOptions& o, int clip, int beat, int q, double seconds, double clip_seconds_before,
+                         double budget_s, const std::vector<PlayedSpan>& earlier_newest_first) {
+  double reuse = 0.0, weight = 1.0;
+  for (std::size_t i = 0; i < earlier_newest_first.size() && static_cast<int>(i) < o.history_segments; ++i) {
+    const PlayedSpan& p = earlier_newest_first[i];
+    if (p.clip == clip) reuse += weight * beat_overlap(beat, beat + q, p.first_beat, p.last_beat) / static_cast<double>(q);
+    weight *= o.variety_decay;
+  }
+  const double over = std::clamp(clip_seconds_before + seconds - budget_s, 0.0, seconds);
+  return o.variety * (seconds * reuse + over);
 }
 
 // The Markov part of the costs, shared by the planner and plan_cost.
@@ -121,6 +147,7 @@ struct Node {
   int first_music = 0;
   int parent = -1;
   int parent_last_beat = -1;  // where the parent segment ended (its last motion beat)
+  double clip_seconds_before = 0.0;  // music time the path played this clip before this segment (variety)
 };
 
 }  // namespace
@@ -237,6 +264,9 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
   }
 
   int last_reached = 0;
+  const std::vector<double>& beat_times = music.beat_times_s;
+  const double budget_s = options.clip_budget_share * music.duration_s;
+  std::vector<PlayedSpan> earlier;
   const double jitter_scale = options.seed_jitter / static_cast<double>(std::uint64_t{1} << 53);
   for (int j = 0; j < beats; ++j) {
     std::vector<double>& Dj = D[static_cast<std::size_t>(j % 3)];
@@ -298,8 +328,17 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
         e_from[static_cast<std::size_t>(j) * S + static_cast<std::size_t>(t)] = s;
         E_node[static_cast<std::size_t>(t)] = static_cast<int>(nodes.size());
         E_ratio[static_cast<std::size_t>(t)] = kNaN;
-        nodes.push_back({graph.clip[static_cast<std::size_t>(t)], graph.beat[static_cast<std::size_t>(t)], j,
-                         Nj[static_cast<std::size_t>(s)], graph.beat[static_cast<std::size_t>(s)]});
+        const int t_clip = graph.clip[static_cast<std::size_t>(t)];
+        double before = 0.0;
+        if (options.variety > 0.0)
+          for (int id = Nj[static_cast<std::size_t>(s)], end_music = j; id >= 0;) {
+            const Node& n = nodes[static_cast<std::size_t>(id)];
+            if (n.clip == t_clip) before += beat_times[static_cast<std::size_t>(end_music)] - beat_times[static_cast<std::size_t>(n.first_music)];
+            end_music = n.first_music;
+            id = n.parent;
+          }
+        nodes.push_back({t_clip, graph.beat[static_cast<std::size_t>(t)], j, Nj[static_cast<std::size_t>(s)],
+                         graph.beat[static_cast<std::size_t>(s)], before});
       }
     }
     if (j + 1 == beats) break;
@@ -313,11 +352,30 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
     for (int s = 0; s < states; ++s) {
       const double base = E[static_cast<std::size_t>(s)];
       if (!std::isfinite(base)) continue;
+      double clip_seconds = 0.0;
+      if (options.variety > 0.0) {
+        // The surviving path's earlier segments, newest first, for the variety term.
+        const Node& node = nodes[static_cast<std::size_t>(E_node[static_cast<std::size_t>(s)])];
+        clip_seconds = node.clip_seconds_before + beat_times[static_cast<std::size_t>(j)] -
+                       beat_times[static_cast<std::size_t>(node.first_music)];
+        earlier.clear();
+        for (int id = node.parent, last = node.parent_last_beat;
+             id >= 0 && static_cast<int>(earlier.size()) < options.history_segments;) {
+          const Node& n = nodes[static_cast<std::size_t>(id)];
+          earlier.push_back({n.clip, n.first_beat, last});
+          last = n.parent_last_beat;
+          id = n.parent;
+        }
+      }
       for (const Move& m : moves) {
         if (m.code == 2 && !options.allow_double) continue;
         if (m.code == 3 && !options.allow_half) continue;
-        const double c = model.step(s, j, m.q, m.span);
+        double c = model.step(s, j, m.q, m.span);
         if (!std::isfinite(c)) continue;
+        if (options.variety > 0.0)
+          c += variety_step_cost(options, graph.clip[static_cast<std::size_t>(s)], graph.beat[static_cast<std::size_t>(s)], m.q,
+                                 beat_times[static_cast<std::size_t>(j + m.span)] - beat_times[static_cast<std::size_t>(j)],
+                                 clip_seconds, budget_s, earlier);
         const double r = model.ratio(s, j, m.q, m.span);
         if (!model.compatible(E_ratio[static_cast<std::size_t>(s)], r)) continue;
         const std::size_t row = static_cast<std::size_t>((j + m.span) % 3);
@@ -434,6 +492,28 @@ double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePla
   }
   for (const PlanTransition& t : plan.transitions) total += options.transition_weight * t.cost + options.jump_penalty;
   return total;
+}
+
+double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options) {
+  validate(options);
+  if (options.variety <= 0.0) return 0.0;
+  const std::vector<double>& bt = music.beat_times_s;
+  const double budget_s = options.clip_budget_share * music.duration_s;
+  std::vector<PlayedSpan> earlier;  // newest first
+  std::vector<double> clip_seconds(graph.clip_duration_s.size(), 0.0);
+  double cost = 0.0;
+  for (const PlanSegment& seg : plan.segments) {
+    const double before = clip_seconds[static_cast<std::size_t>(seg.clip)];
+    const double start = bt[static_cast<std::size_t>(seg.music_beats.front())];
+    for (std::size_t i = 0; i + 1 < seg.music_beats.size(); ++i) {
+      const double a = bt[static_cast<std::size_t>(seg.music_beats[i])];
+      cost += variety_step_cost(options, seg.clip, seg.source_beats[i], seg.source_beats[i + 1] - seg.source_beats[i],
+                                bt[static_cast<std::size_t>(seg.music_beats[i + 1])] - a, before + a - start, budget_s, earlier);
+    }
+    clip_seconds[static_cast<std::size_t>(seg.clip)] += bt[static_cast<std::size_t>(seg.music_beats.back())] - start;
+    earlier.insert(earlier.begin(), {seg.clip, seg.source_beats.front(), seg.source_beats.back()});
+  }
+  return cost;
 }
 
 }  // namespace cadence::sync

@@ -39,6 +39,13 @@
 //               path of each state (Viterbi with path-dependent penalties: exact when they are off).
 //   ends        the first segment must be played back from its first knot to the music start, the last
 //               one on to the music end: missing source time costs hold_weight per second.
+//   variety     per second of output (music) time of a step that plays source beats an earlier segment
+//               of the path played: variety * seconds * the sum, over the earlier segments of the same
+//               clip among the last history_segments, of the overlap share of the step's source beats
+//               with that segment's, times variety_decay^(segments in between) - material played often
+//               and recently costs most; plus variety * the seconds a clip plays beyond its budget,
+//               clip_budget_share of the music's duration. Path-dependent, evaluated on the surviving path
+//               of each state as the repetition terms are (plan_variety_cost replays it on a plan).
 // `seed` adds a deterministic relative jitter of up to `seed_jitter` to every transition cost, so other
 // seeds give other, equally plausible dances; the same seed gives the same plan.
 #pragma once
@@ -80,6 +87,9 @@ struct PlanOptions {
   int history_segments = 16;        // how far back reuse is checked, segments
   int min_segment_beats = 1;        // shortest segment, music beat intervals, >= 1
   double hold_weight = 2.0;         // per second of missing source time at the music's ends
+  double variety = 0.0;             // per second of re-used material (0: alignment only), >= 0
+  double variety_decay = 0.7;       // weight of a re-use per segment in between, [0, 1]
+  double clip_budget_share = 0.4;   // share of the music one clip may fill before variety applies, (0, 1]
   std::uint64_t seed = 0;
   double seed_jitter = 0.05;        // relative jitter of transition costs, [0, 1)
 };
@@ -142,5 +152,9 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
 // path-dependent penalties, no jitter): what plan_dance minimizes exactly when reuse_penalty == 0,
 // min_segment_beats == 1 and seed_jitter == 0. For tests and reports.
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
+
+// The variety term of a plan (see above), replayed segment by segment: what plan_dance adds to plan_cost
+// when reuse_penalty == 0 and seed_jitter == 0. For tests and reports.
+double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
 
 }  // namespace cadence::sync

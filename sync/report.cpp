@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -184,7 +185,11 @@ json metrics_object(const ReportMetrics& m) {
                    {"speed_ratio_min", number_or_null(m.speed.min_ratio)},
                    {"speed_ratio_max", number_or_null(m.speed.max_ratio)},
                    {"speed_band", {m.speed_band_min, m.speed_band_max}},
-                   {"speed_share_outside_band", m.speed.share_outside}};
+                   {"speed_share_outside_band", m.speed.share_outside},
+                   {"variety", {{"distinct_clips", m.variety.distinct_clips},
+                                {"top_clip_share", m.variety.top_clip_share},
+                                {"repeated_source_share", m.variety.repeated_source_share},
+                                {"longest_repeat_s", m.variety.longest_repeat_s}}}};
     json peaks = json::array();
     for (double p : m.junctions.peak_per_junction) peaks.push_back(number_or_null(p));
     out["junctions"] = {{"window_s", m.options.junction_window_s},
@@ -265,6 +270,12 @@ std::vector<Row> metric_rows(const ReportMetrics& m) {
   if (m.has_plan) {
     rows.push_back({"Plan", "", "", ""});
     rows.push_back({"", "Segments", std::to_string(m.segment_count), "runs of whole motion beats from one clip"});
+    const VarietyMetrics& v = m.variety;
+    rows.push_back({"", "Variety",
+                    std::to_string(v.distinct_clips) + " clips, top clip " + percent(v.top_clip_share) + ", repeated " +
+                        percent(v.repeated_source_share) + ", longest repeat " + fixed(v.longest_repeat_s, 1) + " s",
+                    "distinct clips played; the largest share of output frames from one clip; the share of output "
+                    "frames whose source frame an earlier segment already played; the longest run of such frames"});
     rows.push_back({"", "Speed-ratio range", fixed(m.speed.min_ratio, 3) + " – " + fixed(m.speed.max_ratio, 3),
                     "source seconds per output second over the plan's spans; allowed band " +
                         fixed(m.speed_band_min, 2) + " – " + fixed(m.speed_band_max, 2) + ", " +
@@ -338,6 +349,28 @@ json skeleton_json(const ReportInput& input, const ReportOptions& options) {
 
 }  // namespace
 
+namespace {
+
+// Variety of a plan from its segments alone: output frame f plays the segment whose span holds it, at a
+// source frame interpolated linearly between the segment's first and last (in source frames).
+VarietyMetrics plan_variety(const ReportPlan& plan, double frame_time_s, double duration_s) {
+  std::vector<PlayedFrame> frames;
+  std::map<std::string, int> clip_ids;
+  std::size_t k = 0;
+  for (long f = 0; !plan.segments.empty() && frames_to_seconds(static_cast<double>(f), frame_time_s) <= duration_s + 1e-9; ++f) {
+    const double t = frames_to_seconds(static_cast<double>(f), frame_time_s);
+    while (k + 1 < plan.segments.size() && t >= plan.segments[k + 1].start_s) ++k;
+    const ReportSegment& seg = plan.segments[k];
+    const double span = seg.end_s - seg.start_s;
+    const double u = span > 0.0 ? std::clamp((t - seg.start_s) / span, 0.0, 1.0) : 0.0;
+    const int clip = clip_ids.emplace(seg.clip, static_cast<int>(clip_ids.size())).first->second;
+    frames.push_back({static_cast<int>(k), clip, seg.source_first_frame + u * (seg.source_last_frame - seg.source_first_frame)});
+  }
+  return measure_variety(frames, frame_time_s, 0.5);
+}
+
+}  // namespace
+
 ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptions& options) {
   validate(input, options);
   ReportMetrics m;
@@ -359,6 +392,7 @@ ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptio
   m.speed_band_min = input.plan.band_min;
   m.speed_band_max = input.plan.band_max;
   m.segment_count = input.plan.segments.size();
+  m.variety = plan_variety(input.plan, input.frame_time_s, clip_duration_s(static_cast<long>(input.points.rows()), input.frame_time_s));
   std::vector<double> junctions;
   for (std::size_t i = 1; i < input.plan.segments.size(); ++i) junctions.push_back(input.plan.segments[i].start_s);
   m.junctions = measure_junction_acceleration(input.points, input.frame_time_s, junctions, options.junction_window_s);
@@ -388,6 +422,9 @@ std::string report_summary(const ReportMetrics& m) {
     out << "plan: " << m.segment_count << " segments, speed ratio " << fixed(m.speed.min_ratio, 3) << " - "
         << fixed(m.speed.max_ratio, 3) << " (band " << fixed(m.speed_band_min, 2) << " - "
         << fixed(m.speed_band_max, 2) << ")";
+    out << "\nvariety: " << m.variety.distinct_clips << " clips, top clip " << percent(m.variety.top_clip_share)
+        << ", repeated source " << percent(m.variety.repeated_source_share) << ", longest repeat "
+        << fixed(m.variety.longest_repeat_s, 1) << " s";
     if (std::isfinite(m.junctions.worst))
       out << ", worst junction acceleration " << fixed(m.junctions.worst, 0) << " u/s^2 at "
           << fixed(m.junctions.worst_time_s, 2) << " s (" << fixed(m.junctions.worst_ratio, 2) << "x p99)";

@@ -25,6 +25,7 @@
 #include "motion/skeleton.h"
 #include "sync/dance.h"
 #include "sync/metrics.h"
+#include "sync/variety.h"
 
 namespace cadence::sync {
 
@@ -120,6 +121,8 @@ struct ReportMetrics {
   double speed_band_min = 0.0;
   double speed_band_max = 0.0;
   std::size_t segment_count = 0;
+  VarietyMetrics variety;            // over the plan's segments (sync/variety.h), source frames taken
+                                     // linearly between each segment's first and last
   JunctionAcceleration junctions;    // at the starts of segments 2..n
   FootSkate foot_skate;
   ReportOptions options;             // the parameters used

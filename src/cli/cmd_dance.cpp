@@ -33,6 +33,9 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--seed", options.seed, "seed for the planner's tie-breaking jitter")->capture_default_str();
   sub.add_option("--max-speed-change", options.max_speed_change,
                  "playback speed stays within [1/(1+x), 1+x]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
+  sub.add_option("--variety", options.variety,
+                 "cost per second of source material the dance already played (0: alignment only)")
+      ->capture_default_str()->check(CLI::Range(0.0, 100.0));
   sub.add_option("--blend-window-s", options.blend_window_s,
                  "shortest blend window centred on each junction beat, s (it spans at least one local motion-beat period)")
       ->capture_default_str()->check(CLI::Range(0.02, 2.0));
@@ -106,6 +109,7 @@ int run_dance(const DanceCliOptions& options) {
   sync::DanceOptions dance;
   dance.plan.max_speed_change = options.max_speed_change;
   dance.plan.seed = options.seed;
+  dance.plan.variety = options.variety;
   if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
   dance.blend_window_s = options.blend_window_s;
   dance.blend_window_beats = options.blend_window_beats;

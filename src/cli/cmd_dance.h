@@ -1,5 +1,5 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
-//                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--blend-window-beats 0.75]
+//                [--max-speed-change 0.25] [--variety X] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--blend-window-beats 0.75]
 //                [--index FILE]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
 // stale), plans, warps
@@ -24,6 +24,7 @@ struct DanceCliOptions {
   double fps = 0.0;              // 0: the database's
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
+  double variety = 0.0;          // planner cost per second of re-used source material (sync/plan.h)
   std::string skeleton;          // empty: the rig whose usable clips hold the most motion beats
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods

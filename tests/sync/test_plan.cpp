@@ -1,9 +1,12 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <map>
+#include <tuple>
 
 #include "core/error.h"
 #include "sync/plan.h"
@@ -43,14 +46,17 @@ PlanOptions exact_options() {
 }
 
 // Every plan the graph allows (moves 1:1, 2:1, 1:2; a jump at any knot but the last, not twice in a
-// row), scored with plan_cost; returns the minimum.
-double brute_force_minimum(const BeatGraph& g, const MusicBeats& music, const PlanOptions& options) {
+// row), scored with plan_cost (plus plan_variety_cost when with_variety); returns the minimum.
+double brute_force_minimum(const BeatGraph& g, const MusicBeats& music, const PlanOptions& options,
+                           bool with_variety = false) {
   const int beats = static_cast<int>(music.beat_times_s.size());
   double best = std::numeric_limits<double>::infinity();
   DancePlan plan;
   std::function<void(int, int, bool)> visit = [&](int j, int s, bool just_jumped) {
     if (j == beats - 1) {
-      best = std::min(best, plan_cost(g, music, plan, options));
+      double cost = plan_cost(g, music, plan, options);
+      if (with_variety && std::isfinite(cost)) cost += plan_variety_cost(g, music, plan, options);
+      best = std::min(best, cost);
       return;
     }
     const int clip = g.clip[static_cast<std::size_t>(s)];
@@ -232,4 +238,117 @@ TEST_CASE("of two clips alike but for the detector's confidence, the clear one i
   without.unclear_beat_penalty = 0.0;
   const DancePlan plan = plan_dance(g, music, exact_options());
   REQUIRE(plan_cost(g, music, plan, exact_options()) == Approx(plan_cost(g, music, plan, without)));
+}
+
+namespace {
+
+// Music seconds each clip fills in a plan.
+std::map<int, double> clip_seconds(const DancePlan& plan, const MusicBeats& music) {
+  std::map<int, double> out;
+  for (const PlanSegment& seg : plan.segments)
+    out[seg.clip] += music.beat_times_s[static_cast<std::size_t>(seg.music_beats.back())] -
+                     music.beat_times_s[static_cast<std::size_t>(seg.music_beats.front())];
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("variety: the planner pays what plan_variety_cost replays, and comes close to brute force", "[sync][plan][variety]") {
+  // Small random graphs: 3 clips of 5 beats near the music's tempo, 10 random jumps; the music 8 beats.
+  std::uint64_t rng = 12345;
+  auto next = [&]() {
+    rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(rng >> 11) / static_cast<double>(1ULL << 53);
+  };
+  MusicBeats music;
+  for (int i = 0; i < 8; ++i) music.beat_times_s.push_back(0.5 * i);
+  music.strength = {0.2, 1.0, 0.1, 0.8, 0.3, 0.9, 0.5, 0.4};
+  music.duration_s = 3.6;
+  int optimal = 0, graphs = 0;
+  double worst_excess = 0.0;
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<std::vector<double>> clips(3), energy(3);
+    for (int c = 0; c < 3; ++c)
+      for (double t = 0.0; clips[static_cast<std::size_t>(c)].size() < 5; t += 0.45 + 0.1 * next()) {
+        clips[static_cast<std::size_t>(c)].push_back(t);
+        energy[static_cast<std::size_t>(c)].push_back(next());
+      }
+    // Jumps between clips only: the planner never jumps back into the segment it plays, brute force would.
+    std::vector<std::tuple<int, int, double>> jumps;
+    while (jumps.size() < 10) {
+      const int from = static_cast<int>(next() * 15), to = static_cast<int>(next() * 15);
+      if (from / 5 != to / 5) jumps.emplace_back(from, to, 0.3 * next());
+    }
+    const BeatGraph g = tiny_graph(clips, energy, jumps);
+    for (double variety : {0.5, 3.0}) {
+      PlanOptions options = exact_options();
+      options.variety = variety;
+      options.clip_budget_share = 0.4;
+      DancePlan plan;
+      try {
+        plan = plan_dance(g, music, options);
+      } catch (const Error&) {
+        continue;  // no plan within the speed band on this graph
+      }
+      const double paid = plan_cost(g, music, plan, options) + plan_variety_cost(g, music, plan, options);
+      REQUIRE(plan.total_cost == Approx(paid).margin(1e-9));
+      const double optimum = brute_force_minimum(g, music, options, true);
+      REQUIRE(paid >= optimum - 1e-9);
+      ++graphs;
+      if (paid <= optimum + 1e-9) ++optimal;
+      worst_excess = std::max(worst_excess, (paid - optimum) / optimum);
+    }
+  }
+  INFO(optimal << " of " << graphs << " optimal, worst excess " << worst_excess);
+  REQUIRE(graphs >= 12);
+  CHECK(optimal >= graphs / 2);
+  CHECK(worst_excess <= 0.25);
+}
+
+TEST_CASE("variety: a dearer re-use spreads the dance over more clips", "[sync][plan][variety]") {
+  // Clip 0 at the music's tempo, clips 1 and 2 a little off it: alignment alone loops clip 0.
+  std::vector<std::vector<double>> clips(3), energy(3);
+  const double periods[3] = {0.5, 0.53, 0.47};
+  for (int c = 0; c < 3; ++c)
+    for (int b = 0; b < 9; ++b) {
+      clips[static_cast<std::size_t>(c)].push_back(periods[c] * b);
+      energy[static_cast<std::size_t>(c)].push_back(0.5);
+    }
+  std::vector<std::tuple<int, int, double>> jumps;
+  for (int from = 0; from < 27; ++from)
+    for (int to : {0, 9, 18})
+      if (from / 9 != to / 9 || from % 9 >= 3) jumps.emplace_back(from, to, 0.05);
+  const BeatGraph g = tiny_graph(clips, energy, jumps);
+  MusicBeats music;
+  for (int i = 0; i < 33; ++i) music.beat_times_s.push_back(0.5 * i);
+  music.duration_s = 16.2;
+  PlanOptions options = exact_options();
+  const auto alone = clip_seconds(plan_dance(g, music, options), music);
+  options.variety = 2.0;
+  const DancePlan varied = plan_dance(g, music, options);
+  const auto spread = clip_seconds(varied, music);
+  double top_alone = 0.0, top_spread = 0.0;
+  for (const auto& [clip, s] : alone) top_alone = std::max(top_alone, s);
+  for (const auto& [clip, s] : spread) top_spread = std::max(top_spread, s);
+  INFO("top clip " << top_alone << " s alone, " << top_spread << " s with variety");
+  CHECK(top_alone >= 0.7 * 16.0);
+  CHECK(spread.size() == 3);
+  CHECK(top_spread <= 0.5 * 16.0);
+  CHECK(plan_variety_cost(g, music, varied, options) < plan_variety_cost(g, music, plan_dance(g, music, exact_options()), options));
+}
+
+TEST_CASE("variety options are validated", "[sync][plan][variety]") {
+  const BeatGraph g = tiny_graph({{0.0, 0.5, 1.0}}, {{0.5, 0.5, 0.5}}, {});
+  MusicBeats music;
+  music.beat_times_s = {0.0, 0.5, 1.0};
+  music.duration_s = 1.0;
+  PlanOptions o;
+  o.variety = -1.0;
+  REQUIRE_THROWS_WITH(plan_dance(g, music, o), Catch::Contains("cost weights"));
+  o = {};
+  o.variety_decay = 1.5;
+  REQUIRE_THROWS_WITH(plan_dance(g, music, o), Catch::Contains("variety_decay=1.5"));
+  o = {};
+  o.clip_budget_share = 0.0;
+  REQUIRE_THROWS_WITH(plan_dance(g, music, o), Catch::Contains("clip_budget_share=0"));
 }
