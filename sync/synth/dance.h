@@ -1,0 +1,115 @@
+// The dance synthesizer end to end: usable clips -> beat graph -> plan (plan.h) -> time warp per
+// segment (time_warp.h) -> aligned, blended concatenation (blend.h) -> one Motion covering the music.
+//
+// Rendering: segment i plays its clip along the PCHIP time map through its knots (music beat time,
+// motion beat time), clamped to the clip (a clip that runs out holds its pose; the planner charges for
+// that); the first segment is played from the music start, the last to the music end, by linear
+// extension of the map. Segment i is aligned on the ground onto segment i - 1 at their junction beat
+// and mixed with it over a window that begins at the junction beat (junction_blend_windows_s): the beat
+// and the approach to it are segment i - 1's own, so its accent survives (a window centred on the beat
+// mixes two movements there; measured in docs/dance-synthesis.md). Planted feet are pinned during the mix (blend.h). The output frame rate is the first
+// usable clip's, or `frame_time_s`. The rendering stages are in render.h (private to this library).
+//
+// Junction bound: after rendering, each junction's acceleration ratio (sync/eval/metrics.h
+// measure_junction_acceleration: peak joint acceleration within half the widest blend window of the
+// blend's middle over the 99th percentile of the used source clips' joint accelerations, the one
+// junction metric the alignment check and the report show too) is computed; the jumps of junctions above
+// max_junction_acceleration_ratio are removed from the beat graph and the dance is planned
+// again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
+// ratio is kept, with a warning).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "motion/motion.h"
+#include "sync/eval/variety.h"
+#include "sync/synth/plan.h"
+#include "sync/synth/rig.h"
+#include "sync/synth/segments.h"
+#include "sync/synth/time_warp.h"
+
+namespace cadence::sync {
+
+// A database clip before the skeleton check.
+struct ClipInput {
+  std::string name;                     // path relative to the database
+  motion::Motion motion;
+  std::vector<double> beat_times_s;     // motion beats (the motion's real accents), s
+  std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values, or empty
+  double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
+};
+
+struct ClipDatabase {
+  motion::Skeleton skeleton;            // the output skeleton
+  motion::Axis up = motion::Axis::Y;    // the animation's up axis (motion::guess_world_up_axis, clips' vote)
+  double body_height = 0.0;             // rest height along the rest pose's up axis, file units
+  std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
+  std::vector<std::string> warnings;    // one per skipped clip, naming it and why
+  std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)
+};
+
+// Keeps the clips whose joint names match the output skeleton and that have at least 2 motion beats;
+// the rest are skipped with a warning. The output skeleton is `skeleton`, or when null that of the rig
+// (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
+// met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
+
+struct DanceOptions {
+  PlanOptions plan;
+  FeatureOptions features;
+  double blend_window_s = 0.3;          // shortest junction blend window, s, > 0 (see junction_blend_windows_s)
+  double blend_window_beats = 0.75;     // the window is at least this many local motion-beat periods, >= 0
+  double frame_time_s = 0.0;            // output frame time, s; 0: the first usable clip's
+  bool pin_feet = true;
+  double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...
+  double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
+  double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
+  int max_replans = 40;                 // re-plans allowed to meet it, >= 0
+};
+
+struct RenderedSegment {
+  TimeMap map;                 // music time -> clip time
+  double start_s = 0.0;        // the span of the output it owns (junction to junction)
+  double end_s = 0.0;
+  double min_speed = 0.0;      // instantaneous playback speed range over its span
+  double max_speed = 0.0;
+  double held_s = 0.0;         // output time during which the clip had run out (pose held)
+};
+
+struct DanceResult {
+  ClipDatabase database;
+  BeatGraph graph;
+  DancePlan plan;
+  std::vector<RenderedSegment> segments;
+  std::vector<double> junction_times_s;  // one per transition: the middle of its blend (junction beat + window / 2)
+  std::vector<double> blend_windows_s;   // one per transition, as used
+  double blend_window_s = 0.0;           // the widest of them (without transitions: blend_window_s)
+  std::vector<double> junction_acceleration_ratio;  // per transition: peak / source p99 (see above)
+  double worst_junction_ratio = 0.0;     // their max
+  double source_p99_acceleration = 0.0;  // the ratio's reference (junction_reference_p99 of the used clips)
+  double junction_window_s = 0.0;        // the ratio's window: half the widest blend window
+  int replans = 0;                       // plans made again to meet the junction bound
+  std::vector<std::string> warnings;     // e.g. the bound could not be met
+  motion::Motion motion;                 // the dance, on database.skeleton
+};
+
+// The source frame `segment` plays at output time output_s: its time map, clamped to the clip, rounded
+// to the clip's nearest frame.
+int source_frame_at(const RenderedSegment& segment, const motion::Motion& clip, double output_s);
+
+// All stages. Throws Error when there are too few usable beats, ParameterError for bad options.
+DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options = {});
+
+// What each output frame of a rendered dance plays: frame f (at f * frame_time_s) belongs to the segment
+// whose span [start_s, end_s) holds it (the last one to the end) and plays its clip at the segment's time
+// map, clamped to the clip (a clip that ran out holds its last pose).
+std::vector<PlayedFrame> played_frames(const DanceResult& result);
+
+// The variety of a dance (sync/eval/variety.h) over played_frames, tolerance half the output frame time.
+VarietyMetrics dance_variety(const DanceResult& result);
+
+// A short summary for the terminal: segments, beats covered, speed range, worst transition, variety.
+std::string dance_summary(const DanceResult& result, const MusicBeats& music);
+
+}  // namespace cadence::sync
