@@ -24,7 +24,7 @@ struct DanceCliOptions {
   double fps = 0.0;              // 0: the database's
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
-  double variety = 0.0;          // planner cost per second of re-used source material (sync/plan.h)
+  double variety = 0.0;          // planner cost per second of re-used source material (sync/synth/plan.h)
   std::string skeleton;          // empty: the rig whose usable clips hold the most motion beats
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods

@@ -87,7 +87,8 @@ struct PlanOptions {
   int history_segments = 16;        // how far back reuse is checked, segments
   int min_segment_beats = 1;        // shortest segment, music beat intervals, >= 1
   double hold_weight = 2.0;         // per second of missing source time at the music's ends
-  double variety = 0.0;             // per second of re-used material (0: alignment only), >= 0
+  double variety = 0.0;             // per second of re-used material (0: alignment only), >= 0; the
+                                    // measured trade-off: docs/dance-synthesis.md ("Variety")
   double variety_decay = 0.7;       // weight of a re-use per segment in between, [0, 1]
   double clip_budget_share = 0.4;   // share of the music one clip may fill before variety applies, (0, 1]
   std::uint64_t seed = 0;
@@ -150,7 +151,7 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
 
 // The path cost of a plan under the Markov part of the costs (transition, speed, intensity, ends; no
 // path-dependent penalties, no jitter): what plan_dance minimizes exactly when reuse_penalty == 0,
-// min_segment_beats == 1 and seed_jitter == 0. For tests and reports.
+// variety == 0, min_segment_beats == 1 and seed_jitter == 0. For tests and reports.
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
 
 // The variety term of a plan (see above), replayed segment by segment: what plan_dance adds to plan_cost

@@ -40,6 +40,7 @@ BeatGraph tiny_graph(const std::vector<std::vector<double>>& clip_beats, const s
 PlanOptions exact_options() {
   PlanOptions o;
   o.reuse_penalty = 0.0;
+  o.variety = 0.0;
   o.min_segment_beats = 1;
   o.seed_jitter = 0.0;
   return o;
