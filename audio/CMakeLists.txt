@@ -6,6 +6,7 @@ add_library(cadence_audio
   tempo.cpp
   beats.cpp
   analyze.cpp
+  structure.cpp
 )
 add_library(cadence::audio ALIAS cadence_audio)
 target_include_directories(cadence_audio PUBLIC
@@ -17,4 +18,4 @@ target_link_libraries(cadence_audio
   PRIVATE PkgConfig::SNDFILE kissfft::kissfft-float cadence_warnings)
 set_target_properties(cadence_audio PROPERTIES EXPORT_NAME audio POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_audio EXPORT cadenceTargets)
-cadence_public_headers(cadence_audio audio audio_file.h stft.h onset.h tempo.h beats.h analyze.h)
+cadence_public_headers(cadence_audio audio audio_file.h stft.h onset.h tempo.h beats.h analyze.h structure.h)

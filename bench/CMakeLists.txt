@@ -3,6 +3,8 @@
 # Music analysis: the corpus scorer and the speed/memory benchmark.
 add_executable(score_beats score_beats.cpp)
 target_link_libraries(score_beats PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
+add_executable(score_structure score_structure.cpp)
+target_link_libraries(score_structure PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(bench_audio bench_audio.cpp)
 # libsndfile directly too: the 1-hour file is written block by block, never held in memory.
 target_link_libraries(bench_audio PRIVATE cadence::audio PkgConfig::SNDFILE cadence_warnings)

@@ -6,9 +6,9 @@
 # cadence::sync is all four.
 include(${PROJECT_SOURCE_DIR}/cmake/CadenceLibrary.cmake)
 
-cadence_library(eval eval eval/metrics.cpp eval/alignment.cpp)
+cadence_library(eval eval eval/metrics.cpp eval/alignment.cpp eval/variety.cpp)
 target_link_libraries(cadence_eval PUBLIC cadence::motion PRIVATE nlohmann_json::nlohmann_json)
-cadence_public_headers(cadence_eval sync/eval eval/metrics.h eval/alignment.h)
+cadence_public_headers(cadence_eval sync/eval eval/metrics.h eval/alignment.h eval/variety.h)
 
 # Private headers (beside their .cpp, not installed): synth/render.h, synth/blend.h.
 cadence_library(synth synth synth/rig.cpp synth/time_warp.cpp synth/blend.cpp synth/segments.cpp synth/plan.cpp

@@ -41,6 +41,16 @@ constexpr const char* window_s = "window_s";
 constexpr const char* source_p99_acceleration = "source_p99_acceleration";
 }  // namespace key
 
+nlohmann::json variety_json(const VarietyMetrics& v, const std::vector<BeatClip>& clips) {
+  return {{"measured", "over the output frames: clips played, the largest share from one clip, the share whose "
+                       "source frame an earlier segment already played, the longest run of such frames"},
+          {"distinct_clips", v.distinct_clips},
+          {"top_clip", v.top_clip >= 0 ? nlohmann::json(clips[static_cast<std::size_t>(v.top_clip)].name) : nlohmann::json(nullptr)},
+          {"top_clip_share", v.top_clip_share},
+          {"repeated_source_share", v.repeated_source_share},
+          {"longest_repeat_s", v.longest_repeat_s}};
+}
+
 }  // namespace
 
 std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context) {
@@ -112,6 +122,7 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
                                   {key::source_p99_acceleration, result.source_p99_acceleration}}},
               {"warnings", result.warnings},
               {"total_cost", result.plan.total_cost},
+              {"variety", variety_json(dance_variety(result), result.database.clips)},
               {key::segments, segments},
               {key::transitions, transitions}};
   for (const BeatClip& clip : clips) out["usable_clips"].push_back(clip.name);

@@ -25,6 +25,7 @@
 #include "motion/skeleton.h"
 #include "sync/synth/dance.h"
 #include "sync/eval/metrics.h"
+#include "sync/eval/variety.h"
 
 namespace cadence::sync {
 
@@ -128,6 +129,8 @@ struct ReportMetrics {
   double speed_band_min = 0.0;
   double speed_band_max = 0.0;
   std::size_t segment_count = 0;
+  VarietyMetrics variety;            // over the plan's segments (sync/eval/variety.h), source frames taken
+                                     // linearly between each segment's first and last
   JunctionAcceleration junctions;    // at the plan's junctions (empty without them)
   FootSkate foot_skate;
   ReportOptions options;             // the parameters used

@@ -194,6 +194,26 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
   }
 }
 
+std::vector<PlayedFrame> played_frames(const DanceResult& result) {
+  std::vector<PlayedFrame> out;
+  const auto& segments = result.segments;
+  if (segments.empty()) return out;
+  const double dt = result.motion.frame_time_s;
+  std::size_t k = 0;
+  for (int f = 0; f < result.motion.frame_count(); ++f) {
+    const double t = frames_to_seconds(f, dt);
+    while (k + 1 < segments.size() && t >= segments[k + 1].start_s) ++k;
+    const int clip = result.plan.segments[k].clip;
+    const double duration = result.graph.clip_duration_s[static_cast<std::size_t>(clip)];
+    out.push_back({static_cast<int>(k), clip, std::clamp(map_time(segments[k].map, t), 0.0, duration)});
+  }
+  return out;
+}
+
+VarietyMetrics dance_variety(const DanceResult& result) {
+  return measure_variety(played_frames(result), result.motion.frame_time_s, 0.5 * result.motion.frame_time_s);
+}
+
 std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(2);
@@ -226,6 +246,11 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
     s << ", worst transition cost " << std::setprecision(3) << worst << " body heights at beat " << worst_beat << " ("
       << std::setprecision(2) << music.beat_times_s[static_cast<std::size_t>(worst_beat)] << " s)";
   s << "\n";
+  const VarietyMetrics v = dance_variety(result);
+  s << "variety: " << v.distinct_clips << " distinct clips, top clip " << v.top_clip_share << " of the output";
+  if (v.top_clip >= 0) s << " (" << result.database.clips[static_cast<std::size_t>(v.top_clip)].name << ")";
+  s << ", " << v.repeated_source_share << " of frames re-play source frames, longest repeat " << std::setprecision(1)
+    << v.longest_repeat_s << " s\n" << std::setprecision(2);
   if (!result.plan.transitions.empty())
     s << "worst junction acceleration ratio " << result.worst_junction_ratio << " (peak joint acceleration / the source clips' p99) after " << result.replans
       << (result.replans == 1 ? " re-plan" : " re-plans") << "; blend windows " << std::setprecision(2)

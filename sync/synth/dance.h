@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "motion/motion.h"
+#include "sync/eval/variety.h"
 #include "sync/synth/plan.h"
 #include "sync/synth/rig.h"
 #include "sync/synth/segments.h"
@@ -100,7 +101,15 @@ int source_frame_at(const RenderedSegment& segment, const motion::Motion& clip, 
 // All stages. Throws Error when there are too few usable beats, ParameterError for bad options.
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options = {});
 
-// A short summary for the terminal: segments, beats covered, speed range, worst transition.
+// What each output frame of a rendered dance plays: frame f (at f * frame_time_s) belongs to the segment
+// whose span [start_s, end_s) holds it (the last one to the end) and plays its clip at the segment's time
+// map, clamped to the clip (a clip that ran out holds its last pose).
+std::vector<PlayedFrame> played_frames(const DanceResult& result);
+
+// The variety of a dance (sync/eval/variety.h) over played_frames, tolerance half the output frame time.
+VarietyMetrics dance_variety(const DanceResult& result);
+
+// A short summary for the terminal: segments, beats covered, speed range, worst transition, variety.
 std::string dance_summary(const DanceResult& result, const MusicBeats& music);
 
 }  // namespace cadence::sync

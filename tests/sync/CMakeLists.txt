@@ -7,6 +7,7 @@ add_executable(tests_sync
   synth/test_dance.cpp
   synth/test_dance_data.cpp
   eval/test_metrics.cpp
+  eval/test_variety.cpp
   preview/test_report.cpp
   io/test_plan_file.cpp
 )
