@@ -6,6 +6,8 @@ add_library(cadence_motion
   bvh.cpp
   motion_beats.cpp
   annotation.cpp
+  joint_names.cpp
+  retarget.cpp
 )
 add_library(cadence::motion ALIAS cadence_motion)
 target_include_directories(cadence_motion PUBLIC
@@ -35,4 +37,5 @@ install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h annotation.h
+  joint_names.h retarget.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/motion)

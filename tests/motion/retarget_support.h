@@ -1,0 +1,211 @@
+// Shared by the retargeting tests: synthetic humanoid rigs of two naming families with different rest
+// poses, up axes and units, an animated clip on them, and the measures the tests assert (bone directions
+// in world space, round-trip joint positions).
+#pragma once
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "motion/fk.h"
+#include "motion/motion.h"
+#include "motion/retarget.h"
+
+namespace cadence::test {
+
+struct JointSpec {
+  std::string name;
+  std::string parent;           // "" for the root
+  Eigen::Vector3d position;     // rest position, canonical frame: +x the character's left, +y up, +z forward
+};
+
+// A skeleton from rest positions: OFFSETs = position - parent's, turned by `rest_rotation` and scaled;
+// 6 channels on the root, 3 rotations (order `order`, e.g. "ZYX") elsewhere; an End Site on every leaf
+// along its last bone.
+inline motion::Skeleton build_skeleton(const std::vector<JointSpec>& specs, const std::string& order,
+                                       const Eigen::Matrix3d& rest_rotation, double scale) {
+  using motion::ChannelType;
+  motion::Skeleton s;
+  std::vector<ChannelType> rotations;
+  for (char axis : order) rotations.push_back(static_cast<ChannelType>(3 + (axis - 'X')));
+  for (const JointSpec& j : specs) {
+    const int parent = j.parent.empty() ? -1 : s.find_joint(j.parent);
+    const Eigen::Vector3d base = parent < 0 ? Eigen::Vector3d::Zero() : specs[static_cast<std::size_t>(parent)].position;
+    s.names.push_back(j.name);
+    s.parents.push_back(parent);
+    s.offsets.push_back(parent < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(scale * (rest_rotation * (j.position - base))));
+    std::vector<ChannelType> channels;
+    if (parent < 0) channels = {ChannelType::Xposition, ChannelType::Yposition, ChannelType::Zposition};
+    channels.insert(channels.end(), rotations.begin(), rotations.end());
+    s.channels.push_back(channels);
+  }
+  for (int j = 0; j < s.joint_count(); ++j) {
+    bool leaf = true;
+    for (int k = j + 1; k < s.joint_count(); ++k) leaf = leaf && s.parents[static_cast<std::size_t>(k)] != j;
+    if (leaf && j > 0) s.end_sites.push_back({j, 0.5 * s.offsets[static_cast<std::size_t>(j)]});
+  }
+  motion::index_channels(s);
+  return s;
+}
+
+inline Eigen::Vector3d mirror(const Eigen::Vector3d& v) { return {-v.x(), v.y(), v.z()}; }
+
+// cgspeed-named rig (Hips, LHipJoint, LeftUpLeg ...), T-pose, Y-up, about 17 units tall, ZYX.
+inline motion::Skeleton cgspeed_rig() {
+  std::vector<JointSpec> specs = {
+      {"Hips", "", {0, 0.50, 0}},          {"LowerBack", "Hips", {0, 0.55, 0}},
+      {"Spine", "LowerBack", {0, 0.62, 0.01}}, {"Spine1", "Spine", {0, 0.70, 0}},
+      {"Neck", "Spine1", {0, 0.83, 0}},    {"Head", "Neck", {0, 0.90, 0.01}},
+  };
+  for (int side = 0; side < 2; ++side) {
+    const std::string s = side == 0 ? "Left" : "Right";
+    auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
+    specs.push_back({s + "Shoulder", "Spine1", p(0.02, 0.80, 0)});
+    specs.push_back({s + "Arm", s + "Shoulder", p(0.16, 0.81, 0)});
+    specs.push_back({s + "ForeArm", s + "Arm", p(0.32, 0.81, 0)});
+    specs.push_back({s + "Hand", s + "ForeArm", p(0.46, 0.81, 0)});
+  }
+  for (int side = 0; side < 2; ++side) {
+    const std::string s = side == 0 ? "Left" : "Right";
+    auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
+    specs.push_back({std::string(side == 0 ? "L" : "R") + "HipJoint", "Hips", p(0.02, 0.48, 0)});
+    specs.push_back({s + "UpLeg", std::string(side == 0 ? "L" : "R") + "HipJoint", p(0.08, 0.47, 0)});
+    specs.push_back({s + "Leg", s + "UpLeg", p(0.09, 0.26, 0.0)});
+    specs.push_back({s + "Foot", s + "Leg", p(0.09, 0.04, -0.01)});
+    specs.push_back({s + "ToeBase", s + "Foot", p(0.09, 0.0, 0.08)});
+  }
+  return build_skeleton(specs, "ZYX", Eigen::Matrix3d::Identity(), 34.0);
+}
+
+// Daz-named rig (hip, abdomen, lThigh ...): arms 45 degrees down, longer legs, no toes, an unmapped
+// finger, Z-up rest, metres (about 1.7 tall), ZXY.
+inline motion::Skeleton daz_rig() {
+  std::vector<JointSpec> specs = {
+      {"hip", "", {0, 0.53, 0}},        {"abdomen", "hip", {0, 0.60, 0}}, {"chest", "abdomen", {0, 0.72, 0}},
+      {"neck", "chest", {0, 0.85, 0}},  {"head", "neck", {0, 0.91, 0.01}},
+  };
+  const double d = std::sqrt(0.5);
+  for (int side = 0; side < 2; ++side) {
+    const std::string s = side == 0 ? "l" : "r";
+    auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
+    specs.push_back({s + "Collar", "chest", p(0.03, 0.82, 0)});
+    specs.push_back({s + "Shldr", s + "Collar", p(0.15, 0.81, 0)});
+    specs.push_back({s + "ForeArm", s + "Shldr", p(0.15 + 0.15 * d, 0.81 - 0.15 * d, 0)});
+    specs.push_back({s + "Hand", s + "ForeArm", p(0.15 + 0.28 * d, 0.81 - 0.28 * d, 0)});
+    specs.push_back({s + "Index1", s + "Hand", p(0.15 + 0.33 * d, 0.81 - 0.33 * d, 0.01)});
+  }
+  for (int side = 0; side < 2; ++side) {
+    const std::string s = side == 0 ? "l" : "r";
+    auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
+    specs.push_back({s + "Thigh", "hip", p(0.09, 0.52, 0)});
+    specs.push_back({s + "Shin", s + "Thigh", p(0.09, 0.28, 0.01)});
+    specs.push_back({s + "Foot", s + "Shin", p(0.09, 0.04, 0)});
+  }
+  const Eigen::Matrix3d y_to_z = Eigen::AngleAxisd(std::numbers::pi / 2.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return build_skeleton(specs, "ZXY", y_to_z, 1.7);
+}
+
+// A clip on `skeleton`: every rotation channel a sinusoid (its own frequency and phase, amplitude up to
+// 35 degrees), the root walking forward along +z of the canonical frame (turned by rest_rotation) with
+// a bob, 60 fps. Frame 0 is not the rest pose.
+inline motion::Motion animate(const motion::Skeleton& skeleton, int frames, const Eigen::Matrix3d& rest_rotation,
+                              double scale) {
+  motion::Motion m;
+  m.skeleton = skeleton;
+  m.frame_time_s = 1.0 / 60.0;
+  m.channels = motion::FrameMatrix::Zero(frames, skeleton.channel_count());
+  for (int f = 0; f < frames; ++f) {
+    const double t = f * m.frame_time_s;
+    int column = 0;
+    for (int j = 0; j < skeleton.joint_count(); ++j) {
+      for (motion::ChannelType c : skeleton.channels[static_cast<std::size_t>(j)]) {
+        const double phase = 0.7 * column + 0.3 * j;
+        if (motion::is_rotation(c)) {
+          const double amplitude = (j == 0 ? 20.0 : 35.0) * std::numbers::pi / 180.0;
+          m.channels(f, column) = amplitude * std::sin(2.0 * std::numbers::pi * (0.6 + 0.05 * (column % 7)) * t + phase);
+        }
+        ++column;
+      }
+    }
+    const Eigen::Vector3d root = scale * (rest_rotation * Eigen::Vector3d(0.05 * std::sin(t), 0.5 + 0.02 * std::sin(6 * t), 0.4 * t));
+    for (int a = 0; a < 3; ++a) m.channels(f, a) = root[a];
+  }
+  return m;
+}
+
+inline Eigen::Vector3d point_of(const motion::PointMatrix& p, int frame, int joint) {
+  return {p(frame, 3 * joint), p(frame, 3 * joint + 1), p(frame, 3 * joint + 2)};
+}
+
+struct BoneAngles {
+  double chain_max_deg = 0.0;    // bones along limbs and the spine (one mapped child, or the primary)
+  double lateral_max_deg = 0.0;  // bones from a central joint to a left/right joint (pelvis -> thigh)
+  int chain_bones = 0;
+};
+
+// Angle between each mapped output bone (mapped joint -> nearest mapped descendant) and the source bone
+// between the paired joints, in the output's world frame, largest over frames.
+inline BoneAngles bone_angles(const motion::Motion& source, const motion::RetargetResult& result,
+                              const motion::JointMapping& mapping) {
+  using motion::JointRole;
+  motion::FkOptions o;
+  o.include_end_sites = false;
+  const motion::PointMatrix ps = motion::forward_kinematics(source, o);
+  const motion::PointMatrix po = motion::forward_kinematics(result.motion, o);
+  const Eigen::Matrix3d up = motion::up_axis_rotation(result.source_up, result.output_up);
+  const motion::Skeleton& out = result.motion.skeleton;
+  std::vector<int> pair_of(static_cast<std::size_t>(out.joint_count()), -1);
+  for (std::size_t i = 0; i < mapping.pairs.size(); ++i) pair_of[static_cast<std::size_t>(mapping.pairs[i].output)] = static_cast<int>(i);
+  auto central = [](const std::optional<JointRole>& r) { return r && motion::mirror_role(*r) == *r; };
+  BoneAngles angles;
+  for (const motion::JointPair& child : mapping.pairs) {
+    int a = out.parents[static_cast<std::size_t>(child.output)];
+    while (a >= 0 && pair_of[static_cast<std::size_t>(a)] < 0) a = out.parents[static_cast<std::size_t>(a)];
+    if (a < 0) continue;
+    const motion::JointPair& parent = mapping.pairs[static_cast<std::size_t>(pair_of[static_cast<std::size_t>(a)])];
+    const bool lateral = central(parent.role) && child.role && !central(child.role);
+    double worst = 0.0;
+    for (int f = 0; f < result.motion.frame_count(); ++f) {
+      const int fs = f + result.first_source_frame;
+      const Eigen::Vector3d ds = up * (point_of(ps, fs, child.source) - point_of(ps, fs, parent.source));
+      const Eigen::Vector3d d_out = point_of(po, f, child.output) - point_of(po, f, parent.output);
+      if (ds.norm() < 1e-9 || d_out.norm() < 1e-9) continue;
+      const double c = std::clamp(ds.normalized().dot(d_out.normalized()), -1.0, 1.0);
+      worst = std::max(worst, std::acos(c) * 180.0 / std::numbers::pi);
+    }
+    if (lateral) {
+      angles.lateral_max_deg = std::max(angles.lateral_max_deg, worst);
+    } else {
+      angles.chain_max_deg = std::max(angles.chain_max_deg, worst);
+      ++angles.chain_bones;
+    }
+  }
+  return angles;
+}
+
+// Largest distance, over frames and the joints paired both ways, between the root-relative positions
+// of `original` and of `back` (the clip retargeted there and back), divided by the rest height.
+inline double round_trip_error(const motion::Motion& original, const motion::RetargetResult& back,
+                               const motion::JointMapping& there, const motion::JointMapping& home,
+                               int first_frame) {
+  motion::FkOptions o;
+  o.include_end_sites = false;
+  o.relative_to_root = true;
+  const motion::PointMatrix pa = motion::forward_kinematics(original, o);
+  const motion::PointMatrix pb = motion::forward_kinematics(back.motion, o);
+  const double height = motion::rest_height(original.skeleton, motion::guess_up_axis(original.skeleton));
+  std::vector<int> joints;
+  for (const motion::JointPair& p : home.pairs)
+    for (const motion::JointPair& q : there.pairs)
+      if (q.source == p.output) joints.push_back(p.output);
+  double worst = 0.0;
+  for (int f = 0; f < back.motion.frame_count(); ++f)
+    for (int j : joints)
+      worst = std::max(worst, (point_of(pa, f + first_frame, j) - point_of(pb, f, j)).norm() / height);
+  return worst;
+}
+
+}  // namespace cadence::test
