@@ -377,6 +377,36 @@ std::string role_list(const std::vector<JointRole>& roles) {
   return out;
 }
 
+// Joints without a role on either side that have the same normalized name in both rigs (Neck1, fingers,
+// every joint of the same rig) are paired too, when their parents are paired with each other; so a clip
+// retargeted onto its own rig comes back unchanged.
+void add_same_name_pairs(const Skeleton& source, const Skeleton& output, JointMapping& m) {
+  std::vector<int> source_of(static_cast<std::size_t>(output.joint_count()), -1);
+  std::vector<bool> source_used(static_cast<std::size_t>(source.joint_count()), false);
+  for (const JointPair& p : m.pairs) {
+    source_of[static_cast<std::size_t>(p.output)] = p.source;
+    source_used[static_cast<std::size_t>(p.source)] = true;
+  }
+  auto has_role = [](const JointRoles& roles, int joint) {
+    return std::find(roles.joints.begin(), roles.joints.end(), joint) != roles.joints.end();
+  };
+  std::vector<std::string> source_names(static_cast<std::size_t>(source.joint_count()));
+  for (int s = 0; s < source.joint_count(); ++s) source_names[static_cast<std::size_t>(s)] = normalize_joint_name(source.names[static_cast<std::size_t>(s)]);
+  for (int o = 0; o < output.joint_count(); ++o) {
+    if (source_of[static_cast<std::size_t>(o)] >= 0 || has_role(m.output_roles, o) || rotation_columns(output, o)[0] < 0) continue;
+    const std::string name = normalize_joint_name(output.names[static_cast<std::size_t>(o)]);
+    int s = 0;
+    while (s < source.joint_count() && source_names[static_cast<std::size_t>(s)] != name) ++s;
+    if (s == source.joint_count() || source_used[static_cast<std::size_t>(s)] || has_role(m.source_roles, s)) continue;
+    const int parent = output.parents[static_cast<std::size_t>(o)];
+    if (parent < 0 || source_of[static_cast<std::size_t>(parent)] != source.parents[static_cast<std::size_t>(s)]) continue;
+    source_of[static_cast<std::size_t>(o)] = s;
+    source_used[static_cast<std::size_t>(s)] = true;
+    m.pairs.push_back({s, o, std::nullopt});
+  }
+  std::sort(m.pairs.begin(), m.pairs.end(), [](const JointPair& x, const JointPair& y) { return x.output < y.output; });
+}
+
 }  // namespace
 
 JointMap parse_joint_map(std::string_view text, const std::string& name) {
@@ -457,9 +487,9 @@ JointMapping map_joints(const Skeleton& source, const Skeleton& output, const Jo
     });
     if (!shares) mapped.push_back(p);
   }
-  // A role is played by one pair only: a map pair taking a role from another joint wins it.
   std::sort(mapped.begin(), mapped.end(), [](const JointPair& a, const JointPair& b) { return a.output < b.output; });
   m.pairs = std::move(mapped);
+  add_same_name_pairs(source, output, m);
 
   auto covered = [&](JointRole role) {
     return std::any_of(m.pairs.begin(), m.pairs.end(), [&](const JointPair& p) {

@@ -3,7 +3,7 @@
 //
 // 1. Pairing (map_joints): the joints of both rigs get canonical roles (motion/joint_names.h) and joints
 //    of the same role are paired; a joint map file (read_joint_map) adds or overrides pairs for rigs the
-//    name tables do not know.
+//    name tables do not know; other joints of the same name in both rigs are paired too.
 // 2. Bones: for each mapped output joint j, its bones run to its nearest mapped descendants c (through
 //    unmapped joints, which keep their rest pose, so each bone is rigid in j's frame). The source bone
 //    runs between the paired source joints, through whatever source joints lie between (animated).
@@ -80,8 +80,10 @@ struct JointMapping {
 };
 
 // Pairs joints of the same role; then the map's pairs replace every automatic pair that shares a joint
-// with them. Output joints without rotation channels are never paired. A required role counts as covered
-// when a pair plays it. Throws ParseError "map:line: ..." when a map line names a joint the rig lacks or
+// with them; then joints without a role that carry the same name in both rigs (Neck1, fingers; every
+// joint when both rigs are the same) are paired where their parents are paired with each other. Output
+// joints without rotation channels are never paired. A required role counts as covered when a pair
+// plays it. Throws ParseError "map:line: ..." when a map line names a joint the rig lacks or
 // maps a second source joint onto an output joint already mapped on another line.
 JointMapping map_joints(const Skeleton& source, const Skeleton& output, const JointMap& joint_map = {});
 

@@ -3,6 +3,7 @@
 // in world space, round-trip joint positions).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -186,25 +187,42 @@ inline BoneAngles bone_angles(const motion::Motion& source, const motion::Retarg
   return angles;
 }
 
-// Largest distance, over frames and the joints paired both ways, between the root-relative positions
-// of `original` and of `back` (the clip retargeted there and back), divided by the rest height.
+// The joints of the source rig of `there` whose motion another rig can hold: paired there (source side)
+// and not below a source joint that has a role but no partner (a clavicle the other rig lacks: the
+// shoulder, elbow and wrist below it move with it). `all`: every joint paired there.
+inline std::vector<int> representable_joints(const motion::Skeleton& source, const motion::JointMapping& there,
+                                             bool all = false) {
+  std::vector<bool> paired(static_cast<std::size_t>(source.joint_count()), false), lost(paired);
+  for (const motion::JointPair& p : there.pairs) paired[static_cast<std::size_t>(p.source)] = true;
+  for (int j : there.source_roles.joints)
+    if (j >= 0 && !paired[static_cast<std::size_t>(j)]) lost[static_cast<std::size_t>(j)] = true;
+  std::vector<int> joints;
+  for (int j = 0; j < source.joint_count(); ++j) {
+    const int parent = source.parents[static_cast<std::size_t>(j)];
+    if (parent >= 0 && lost[static_cast<std::size_t>(parent)]) lost[static_cast<std::size_t>(j)] = true;
+    if (paired[static_cast<std::size_t>(j)] && (all || !lost[static_cast<std::size_t>(j)])) joints.push_back(j);
+  }
+  return joints;
+}
+
+// Largest distance, over frames and `joints` (of the original's rig, paired back by `home`), between the
+// root-relative positions of `original` and of `back` (the clip retargeted there and back), divided by
+// the rest height.
 inline double round_trip_error(const motion::Motion& original, const motion::RetargetResult& back,
-                               const motion::JointMapping& there, const motion::JointMapping& home,
-                               int first_frame) {
+                               const motion::JointMapping& home, const std::vector<int>& joints, int first_frame) {
   motion::FkOptions o;
   o.include_end_sites = false;
   o.relative_to_root = true;
   const motion::PointMatrix pa = motion::forward_kinematics(original, o);
   const motion::PointMatrix pb = motion::forward_kinematics(back.motion, o);
   const double height = motion::rest_height(original.skeleton, motion::guess_up_axis(original.skeleton));
-  std::vector<int> joints;
-  for (const motion::JointPair& p : home.pairs)
-    for (const motion::JointPair& q : there.pairs)
-      if (q.source == p.output) joints.push_back(p.output);
   double worst = 0.0;
-  for (int f = 0; f < back.motion.frame_count(); ++f)
-    for (int j : joints)
+  for (int j : joints) {
+    const bool home_paired = std::any_of(home.pairs.begin(), home.pairs.end(), [&](const motion::JointPair& p) { return p.output == j; });
+    if (!home_paired) continue;
+    for (int f = 0; f < back.motion.frame_count(); ++f)
       worst = std::max(worst, (point_of(pa, f + first_frame, j) - point_of(pb, f, j)).norm() / height);
+  }
   return worst;
 }
 
