@@ -371,6 +371,50 @@ double unwrap(double angle, double previous) {
   return angle + kTwoPi * std::round((previous - angle) / kTwoPi);
 }
 
+// A foot point of both rigs (ankle or toe pair) and, per output frame, how surely the source point is on
+// the ground: 1 at its floor (its 2nd-percentile height over the clip), fading to 0 at
+// kContactHeightFraction of the source's rest height above it.
+struct FootContact {
+  int source = -1;
+  int output = -1;
+  std::vector<double> weight;
+};
+
+constexpr double kContactHeightFraction = 0.03;
+constexpr double kFloorPercentile = 0.02;
+
+std::vector<FootContact> foot_contacts(const Motion& source, const std::vector<JointChannels>& table,
+                                       const JointMapping& mapping, int first_frame, int frames) {
+  std::vector<FootContact> contacts;
+  for (const JointPair& p : mapping.pairs)
+    if (p.role && (*p.role == JointRole::left_foot || *p.role == JointRole::right_foot ||
+                   *p.role == JointRole::left_toe || *p.role == JointRole::right_toe))
+      contacts.push_back({p.source, p.output, {}});
+  if (contacts.empty() || frames == 0) return contacts;
+  const int up = static_cast<int>(guess_world_up_axis(source));
+  const double height = rest_height(source.skeleton, guess_up_axis(source.skeleton));
+  std::vector<std::vector<double>> heights(contacts.size(), std::vector<double>(static_cast<std::size_t>(frames)));
+  std::vector<Mat3> rotation;
+  std::vector<Vec3> position;
+  for (int f = 0; f < frames; ++f) {
+    world_pose(source.skeleton, table, source.channels.row(f + first_frame).data(), rotation, position);
+    for (std::size_t k = 0; k < contacts.size(); ++k)
+      heights[k][static_cast<std::size_t>(f)] = position[static_cast<std::size_t>(contacts[k].source)][up];
+  }
+  for (std::size_t k = 0; k < contacts.size(); ++k) {
+    std::vector<double> sorted = heights[k];
+    const auto nth = static_cast<std::ptrdiff_t>(kFloorPercentile * static_cast<double>(sorted.size() - 1));
+    std::nth_element(sorted.begin(), sorted.begin() + nth, sorted.end());
+    const double floor = sorted[static_cast<std::size_t>(nth)];
+    contacts[k].weight.resize(static_cast<std::size_t>(frames));
+    for (int f = 0; f < frames; ++f) {
+      const double above = (heights[k][static_cast<std::size_t>(f)] - floor) / (kContactHeightFraction * height);
+      contacts[k].weight[static_cast<std::size_t>(f)] = height > 0.0 ? std::clamp(1.0 - above, 0.0, 1.0) : 0.0;
+    }
+  }
+  return contacts;
+}
+
 std::string role_list(const std::vector<JointRole>& roles) {
   std::string out;
   for (JointRole r : roles) out += (out.empty() ? "" : ", ") + std::string(joint_role_name(r));
@@ -595,6 +639,10 @@ RetargetResult retarget(const Motion& source, const Motion& rig, const JointMapp
   const auto out_joints = static_cast<std::size_t>(out.joint_count());
   std::vector<Mat3> src_rotation, out_rotation(out_joints);
   std::vector<Vec3> src_position, out_position(out_joints);
+  const std::vector<FootContact> contacts = foot_contacts(source, src_table, mapping, result.first_source_frame, frames);
+  const Vec3 output_up = Vec3::Unit(static_cast<int>(result.output_up));
+  std::vector<Vec3> previous_source_foot(contacts.size()), previous_relative(contacts.size());
+  Vec3 previous_scaled_pelvis = Vec3::Zero(), previous_pelvis = Vec3::Zero();
   for (int f = 0; f < frames; ++f) {
     world_pose(source.skeleton, src_table, source.channels.row(f + result.first_source_frame).data(), src_rotation,
                src_position);
@@ -625,8 +673,39 @@ RetargetResult retarget(const Motion& source, const Motion& rig, const JointMapp
       for (int a = 0; a < 3; ++a)
         if (c.position[static_cast<std::size_t>(a)] >= 0) row[c.position[static_cast<std::size_t>(a)]] = t[a];
     }
-    // Root translation: the output pelvis on the scaled source pelvis path.
-    const Vec3 target = plan.root_scale * (plan.up * src_position[static_cast<std::size_t>(plan.source_pelvis)]);
+    // Root translation: the output pelvis on the scaled source pelvis path; along the ground, while a
+    // source foot is down, the step that keeps that output foot moving as the scaled source foot.
+    const Vec3 scaled_pelvis = plan.root_scale * (plan.up * src_position[static_cast<std::size_t>(plan.source_pelvis)]);
+    Vec3 target = scaled_pelvis;
+    if (f > 0 && options.pin_feet) {
+      Vec3 step = scaled_pelvis - previous_scaled_pelvis;
+      double weight_sum = 0.0;
+      Vec3 weighted = Vec3::Zero();
+      for (std::size_t k = 0; k < contacts.size(); ++k) {
+        const double w = std::min(contacts[k].weight[static_cast<std::size_t>(f)], contacts[k].weight[static_cast<std::size_t>(f - 1)]);
+        const Vec3 source_foot = plan.root_scale * (plan.up * src_position[static_cast<std::size_t>(contacts[k].source)]);
+        const Vec3 relative = out_position[static_cast<std::size_t>(contacts[k].output)] - out_position[static_cast<std::size_t>(plan.output_pelvis)];
+        if (w > 0.0) {
+          weighted += w * ((source_foot - previous_source_foot[k]) - (relative - previous_relative[k]));
+          weight_sum += w;
+        }
+        previous_source_foot[k] = source_foot;
+        previous_relative[k] = relative;
+      }
+      if (weight_sum > 0.0) {
+        const double alpha = std::min(1.0, weight_sum);
+        step = alpha * (weighted / weight_sum) + (1.0 - alpha) * step;
+      }
+      const Vec3 ground = previous_pelvis + step;
+      target = ground - ground.dot(output_up) * output_up + scaled_pelvis.dot(output_up) * output_up;
+    } else {
+      for (std::size_t k = 0; k < contacts.size(); ++k) {
+        previous_source_foot[k] = plan.root_scale * (plan.up * src_position[static_cast<std::size_t>(contacts[k].source)]);
+        previous_relative[k] = out_position[static_cast<std::size_t>(contacts[k].output)] - out_position[static_cast<std::size_t>(plan.output_pelvis)];
+      }
+    }
+    previous_scaled_pelvis = scaled_pelvis;
+    previous_pelvis = target;
     const Vec3 root = out.offsets[0] + (target - out_position[static_cast<std::size_t>(plan.output_pelvis)]);
     for (int a = 0; a < 3; ++a)
       if (out_table[0].position[static_cast<std::size_t>(a)] >= 0) row[out_table[0].position[static_cast<std::size_t>(a)]] = root[a];

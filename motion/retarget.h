@@ -28,7 +28,12 @@
 //    G_parent^-1 G_j, written in each output joint's own Euler order, unwrapped to stay continuous.
 // 4. Root: the output pelvis follows the source pelvis's world path scaled about the origin by the
 //    ratio of the rigs' hip heights (rest pelvis height above the lowest rest point), so the stride
-//    fits the legs and any unit (cm, m, inches) is converted by the same ratio.
+//    fits the legs and any unit (cm, m, inches) is converted by the same ratio. Along the ground
+//    (`pin_feet`), while a source foot point (ankle, toe) is down - within 3 % of the source's height
+//    above its floor, weighted linearly - the pelvis takes, instead, the step that makes the output's
+//    foot point move exactly as the scaled source foot does (which barely moves when planted): legs of
+//    other proportions would otherwise slide. Off the ground the scaled path's steps are kept, so the
+//    path can drift from the scaled source path by the accumulated stance corrections.
 // 5. An added T-pose first frame (detect_added_tpose) is dropped from the output.
 #pragma once
 
@@ -95,6 +100,7 @@ bool detect_added_tpose(const Motion& motion);
 
 struct RetargetOptions {
   bool drop_added_tpose = true;  // leave out frame 0 when detect_added_tpose says it is an added T-pose
+  bool pin_feet = true;          // root steps along the ground follow the source's planted feet (step 4)
 };
 
 struct RetargetResult {

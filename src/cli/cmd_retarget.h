@@ -25,8 +25,8 @@ void setup_retarget(CLI::App& sub, RetargetOptions& options);
 int run_retarget(const RetargetOptions& options);
 Command add_retarget(CLI::App& app);
 
-// The ParseError for a mapping that does not map: names the file of the rig lacking joints (at the
-// line of its ROOT) and the missing roles. `in_text`/`rig_text` are the files' names for the message.
+// Throws the ParseError for a mapping that does not map: the file of the rig lacking joints (`input` or
+// `rig`, at the line of its ROOT) and the missing roles.
 [[noreturn]] void throw_unmappable(const motion::JointMapping& mapping, const std::string& input,
                                    const std::string& rig);
 

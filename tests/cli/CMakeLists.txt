@@ -7,6 +7,8 @@ add_executable(tests_cli
   test_beats.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_beats.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_annotate.cpp
+  test_retarget.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_retarget.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tests_cli PRIVATE cadence::motion cadence_catch_main CLI11::CLI11
@@ -50,3 +52,16 @@ cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
 cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh must not be a \\.bvh file"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
 cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
+# retarget (issue 13): a clip onto another rig; bad rigs and maps exit 1 naming the file and line.
+cadence_cli_test(retarget_examples 0 "02_01\\.bvh -> [^\n]*retarget_02_01\\.bvh: 343 frames on the 31-joint rig.*families: +cgspeed/mixamo/motionbuilder -> cmu-asf-bone-ends"
+  retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_02_01.bvh)
+cadence_cli_test(retarget_unmappable_rig 1 "error: [^\n]*two_joint\\.bvh:2: cannot retarget: no joint found for [^\n]*left_thigh"
+  retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${fixtures}/two_joint.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_bad.bvh)
+cadence_cli_test(retarget_map_unknown_joint 1 "error: [^\n]*joint_map_unknown\\.txt:3: output joint 'no_such_joint' is not a joint of the output rig"
+  retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_bad.bvh --joint-map ${fixtures}/joint_map_unknown.txt)
+cadence_cli_test(retarget_map_two_sources 1 "error: [^\n]*joint_map_duplicate\\.txt:3: output joint 'lhipjoint' is already mapped on line 2"
+  retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_bad.bvh --joint-map ${fixtures}/joint_map_duplicate.txt)
+cadence_cli_test(retarget_missing_to 2 "--to is required" retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh -o x.bvh)

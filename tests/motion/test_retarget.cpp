@@ -200,8 +200,10 @@ TEST_CASE("retarget: there and back matches the original joint positions", "[mot
     if (paired || j == 0) continue;
     for (int c : rotation_columns(a, j)) clip.channels.col(c).setZero();
   }
-  const RetargetResult there = retarget(clip, rest_clip(b), ab);
-  const RetargetResult back = retarget(there.motion, clip, ba);
+  RetargetOptions unpinned;  // the scaled root path, without the planted-foot steps
+  unpinned.pin_feet = false;
+  const RetargetResult there = retarget(clip, rest_clip(b), ab, unpinned);
+  const RetargetResult back = retarget(there.motion, clip, ba, unpinned);
   CHECK(back.motion.frame_count() == clip.frame_count());
   CHECK(round_trip_error(clip, back, ba, test::representable_joints(a, ab, true), 0) < 1e-9);
   CHECK((back.motion.channels.col(0) - clip.channels.col(0)).cwiseAbs().maxCoeff() < 1e-9);  // root path
@@ -212,7 +214,9 @@ TEST_CASE("retarget: the root path is scaled by the ratio of hip heights", "[mot
   const Skeleton b = test::daz_rig();
   const Motion clip = animate(a, 60, kIdentity, 34.0);
   const JointMapping ab = map_joints(a, b);
-  const RetargetResult r = retarget(clip, rest_clip(b), ab);
+  RetargetOptions unpinned;
+  unpinned.pin_feet = false;
+  const RetargetResult r = retarget(clip, rest_clip(b), ab, unpinned);
   // Hip heights by construction: the lowest rest points are the End Sites below the toes (rig A: half the
   // toe's offset, at -0.02) and below the feet (rig B: half the foot's offset, at -0.08).
   CHECK(rest_hip_height(a, ab.source_roles) == Approx(34.0 * (0.50 + 0.02)).epsilon(1e-9));

@@ -6,6 +6,7 @@ add_executable(tests_sync
   test_plan.cpp
   test_dance.cpp
   test_dance_data.cpp
+  test_retarget_feet.cpp
 )
 target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_sync)
