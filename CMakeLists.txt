@@ -15,6 +15,7 @@ option(CADENCE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(CADENCE_BUILD_TESTS "Build the test executables" ${PROJECT_IS_TOP_LEVEL})
 
 include(GNUInstallDirs)
+include(cmake/CadencePublicHeaders.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -45,11 +46,13 @@ if(CADENCE_FUZZ)
 endif()
 
 if(CADENCE_BUILD_TESTS)
+  cadence_check_public_headers()  # target cadence_header_check: each public header compiles on its own
   enable_testing()
   add_subdirectory(tests)
 endif()
 
-# Install and export: find_package(cadence) gives cadence::motion, cadence::audio, cadence::sync.
+# Install and export: find_package(cadence) gives cadence::core, cadence::motion, cadence::audio,
+# cadence::eval, cadence::synth, cadence::preview, cadence::sync_io and cadence::sync (all four).
 include(CMakePackageConfigHelpers)
 install(EXPORT cadenceTargets NAMESPACE cadence:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cadence)
 configure_package_config_file(cmake/cadenceConfig.cmake.in

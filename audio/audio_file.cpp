@@ -21,6 +21,45 @@ struct SndfileCloser {
 };
 using SndfilePtr = std::unique_ptr<SNDFILE, SndfileCloser>;
 
+// libsndfile virtual I/O over bytes in memory: MemoryView reads a caller's bytes, MemoryFile is a growable
+// buffer written to (so a WAV can then be written atomically). The length / seek / read / tell callbacks
+// are the same for both.
+struct MemoryView {
+  std::span<const std::uint8_t> bytes;
+  sf_count_t position = 0;
+};
+struct MemoryFile {
+  std::vector<char> bytes;
+  sf_count_t position = 0;
+};
+
+template <class Memory>
+sf_count_t mem_length(void* user) {
+  return static_cast<sf_count_t>(static_cast<Memory*>(user)->bytes.size());
+}
+template <class Memory>
+sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
+  auto* f = static_cast<Memory*>(user);
+  sf_count_t base = 0;
+  if (whence == SEEK_CUR) base = f->position;
+  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
+  f->position = std::max<sf_count_t>(0, base + offset);
+  return f->position;
+}
+template <class Memory>
+sf_count_t mem_read(void* ptr, sf_count_t count, void* user) {
+  auto* f = static_cast<Memory*>(user);
+  const auto size = static_cast<sf_count_t>(f->bytes.size());
+  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
+  if (n > 0) std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
+  f->position += n;
+  return n;
+}
+template <class Memory>
+sf_count_t mem_tell(void* user) {
+  return static_cast<Memory*>(user)->position;
+}
+
 std::string describe_format(int format) {
   SF_FORMAT_INFO major{};
   major.format = format & SF_FORMAT_TYPEMASK;
@@ -35,16 +74,8 @@ std::string describe_format(int format) {
   return out;
 }
 
-// Opens and validates; the caller owns the handle.
-SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioInfo& out) {
-  const std::string name = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError(name + ": cannot open: no such file");
-  if (std::filesystem::is_directory(path, ec)) throw IoError(name + ": cannot open: is a directory");
-  if (std::filesystem::file_size(path, ec) == 0 && !ec) throw IoError(name + ": no audio frames (empty file)");
-  info = SF_INFO{};
-  SndfilePtr file(sf_open(name.c_str(), SFM_READ, &info));
-  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+// Checks what libsndfile read from a header and fills out; throws IoError naming the file.
+void check_info(const SF_INFO& info, const std::string& name, AudioInfo& out) {
   if (info.channels < 1) throw IoError(name + ": invalid channel count " + std::to_string(info.channels));
   const double rate = static_cast<double>(info.samplerate);
   if (rate < kMinSampleRateHz || rate > kMaxSampleRateHz) {
@@ -59,6 +90,19 @@ SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioI
   out.frames = static_cast<std::int64_t>(info.frames);
   out.duration_s = static_cast<double>(info.frames) / rate;
   out.format = describe_format(info.format);
+}
+
+// Opens and validates; the caller owns the handle.
+SndfilePtr open_checked(const std::filesystem::path& path, SF_INFO& info, AudioInfo& out) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw IoError(name + ": cannot open: no such file");
+  if (std::filesystem::is_directory(path, ec)) throw IoError(name + ": cannot open: is a directory");
+  if (std::filesystem::file_size(path, ec) == 0 && !ec) throw IoError(name + ": no audio frames (empty file)");
+  info = SF_INFO{};
+  SndfilePtr file(sf_open(name.c_str(), SFM_READ, &info));
+  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+  check_info(info, name, out);
   return file;
 }
 
@@ -87,16 +131,14 @@ AudioInfo probe_audio(const std::filesystem::path& path) {
   return out;
 }
 
-AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink, std::size_t block_frames) {
-  if (block_frames == 0) throw ParameterError("read_audio_blocks: block_frames=0 must be > 0");
-  SF_INFO info;
-  AudioInfo out;
-  SndfilePtr file = open_checked(path, info, out);
-  const std::string name = path.string();
-  if (const auto [announced, available] = logged_truncation(file.get()); announced > 0)
+namespace {
+
+// Decodes an open, checked file block by block into sink (see read_audio_blocks).
+AudioInfo decode_blocks(SNDFILE* file, const SF_INFO& info, AudioInfo out, const std::string& name,
+                        const MonoBlockSink& sink, std::size_t block_frames) {
+  if (const auto [announced, available] = logged_truncation(file); announced > 0)
     throw IoError(name + ": truncated: the header announces " + std::to_string(announced) + " data bytes, the file holds " +
                   std::to_string(available));
-
   const auto channels = static_cast<std::size_t>(info.channels);
   std::vector<float> interleaved(block_frames * channels);
   std::vector<float> mono(block_frames);
@@ -105,8 +147,8 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   const bool floating = subtype == SF_FORMAT_FLOAT || subtype == SF_FORMAT_DOUBLE;
   std::int64_t decoded = 0;
   for (;;) {
-    const sf_count_t got = sf_readf_float(file.get(), interleaved.data(), static_cast<sf_count_t>(block_frames));
-    if (got < 0) throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+    const sf_count_t got = sf_readf_float(file, interleaved.data(), static_cast<sf_count_t>(block_frames));
+    if (got < 0) throw IoError(name + ": decoding failed: " + sf_strerror(file));
     if (got == 0) break;
     const auto n = static_cast<std::size_t>(got);
     if (channels == 1) {
@@ -127,8 +169,7 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
     decoded += got;
     sink(std::span<const float>(mono.data(), n));
   }
-  if (sf_error(file.get()) != SF_ERR_NO_ERROR)
-    throw IoError(name + ": decoding failed: " + sf_strerror(file.get()));
+  if (sf_error(file) != SF_ERR_NO_ERROR) throw IoError(name + ": decoding failed: " + sf_strerror(file));
   if (decoded == 0) throw IoError(name + ": no audio frames could be decoded");
   // Compressed formats may announce an estimate; a shortfall of more than 1 % is a damaged file.
   if (static_cast<double>(decoded) < 0.99 * static_cast<double>(out.frames)) {
@@ -138,6 +179,32 @@ AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSi
   out.frames = decoded;
   out.duration_s = static_cast<double>(decoded) / out.sample_rate_hz;
   return out;
+}
+
+sf_count_t view_write(const void*, sf_count_t, void*) { return 0; }
+
+}  // namespace
+
+AudioInfo read_audio_blocks(const std::filesystem::path& path, const MonoBlockSink& sink, std::size_t block_frames) {
+  if (block_frames == 0) throw ParameterError("read_audio_blocks: block_frames=0 must be > 0");
+  SF_INFO info;
+  AudioInfo out;
+  SndfilePtr file = open_checked(path, info, out);
+  return decode_blocks(file.get(), info, out, path.string(), sink, block_frames);
+}
+
+AudioInfo read_audio_memory_blocks(std::span<const std::uint8_t> bytes, const std::string& name,
+                                   const MonoBlockSink& sink, std::size_t block_frames) {
+  if (block_frames == 0) throw ParameterError("read_audio_memory_blocks: block_frames=0 must be > 0");
+  if (bytes.empty()) throw IoError(name + ": no audio frames (empty file)");
+  MemoryView view{bytes, 0};
+  SF_VIRTUAL_IO io{mem_length<MemoryView>, mem_seek<MemoryView>, mem_read<MemoryView>, view_write, mem_tell<MemoryView>};
+  SF_INFO info{};
+  SndfilePtr file(sf_open_virtual(&io, SFM_READ, &info, &view));
+  if (!file) throw IoError(name + ": cannot open: " + sf_strerror(nullptr));
+  AudioInfo out;
+  check_info(info, name, out);
+  return decode_blocks(file.get(), info, out, name, sink, block_frames);
 }
 
 MonoAudio read_audio_mono(const std::filesystem::path& path) {
@@ -152,29 +219,6 @@ MonoAudio read_audio_mono(const std::filesystem::path& path) {
 
 namespace {
 
-// libsndfile virtual I/O into a growable memory buffer, so the WAV can then be written atomically.
-struct MemoryFile {
-  std::vector<char> bytes;
-  sf_count_t position = 0;
-};
-
-sf_count_t mem_length(void* user) { return static_cast<sf_count_t>(static_cast<MemoryFile*>(user)->bytes.size()); }
-sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
-  auto* f = static_cast<MemoryFile*>(user);
-  sf_count_t base = 0;
-  if (whence == SEEK_CUR) base = f->position;
-  if (whence == SEEK_END) base = static_cast<sf_count_t>(f->bytes.size());
-  f->position = std::max<sf_count_t>(0, base + offset);
-  return f->position;
-}
-sf_count_t mem_read(void* ptr, sf_count_t count, void* user) {
-  auto* f = static_cast<MemoryFile*>(user);
-  const sf_count_t size = static_cast<sf_count_t>(f->bytes.size());
-  const sf_count_t n = std::max<sf_count_t>(0, std::min(count, size - f->position));
-  std::memcpy(ptr, f->bytes.data() + f->position, static_cast<std::size_t>(n));
-  f->position += n;
-  return n;
-}
 sf_count_t mem_write(const void* ptr, sf_count_t count, void* user) {
   auto* f = static_cast<MemoryFile*>(user);
   const auto end = static_cast<std::size_t>(f->position + count);
@@ -183,7 +227,6 @@ sf_count_t mem_write(const void* ptr, sf_count_t count, void* user) {
   f->position += count;
   return count;
 }
-sf_count_t mem_tell(void* user) { return static_cast<MemoryFile*>(user)->position; }
 
 }  // namespace
 
@@ -195,7 +238,7 @@ void write_wav_pcm16(const std::filesystem::path& path, std::span<const float> m
   if (channels < 1 || channels > 64)
     throw ParameterError("write_wav_pcm16: channels=" + std::to_string(channels) + " must be in [1, 64]");
   MemoryFile memory;
-  SF_VIRTUAL_IO io{mem_length, mem_seek, mem_read, mem_write, mem_tell};
+  SF_VIRTUAL_IO io{mem_length<MemoryFile>, mem_seek<MemoryFile>, mem_read<MemoryFile>, mem_write, mem_tell<MemoryFile>};
   SF_INFO info{};
   info.samplerate = static_cast<int>(std::lround(sample_rate_hz));
   info.channels = channels;

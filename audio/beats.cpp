@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/numerics.h"
 #include "core/units.h"
 
 namespace cadence::audio {
@@ -18,6 +19,21 @@ namespace {
 // 15 % in strength (full band or bass) are grouped in pairs, so the beat is the level above.
 constexpr double kTatumMidRatio = 0.10;
 constexpr double kAccentAlternation = 0.85;
+// Metrical level (beats.h): midpoint ratios below which a level's midpoints count as empty and above which
+// as filled, the periodicity a relative level needs, the share of the current level's onset strength its
+// beats must reach, and the midpoint ratio a non-binary relative needs. Chosen on the tuning half of
+// audio-dev2 (docs/music-analysis.md).
+constexpr double kEmptyMidpoints = 0.25;
+constexpr double kFilledMidpoints = 0.5;
+constexpr double kLevelPeriodicity = 0.25;
+constexpr double kLevelOnShare = 0.75;
+constexpr double kRelativeMidpoints = 0.35;
+// Flux at a beat (in OnsetEnvelope::flux_scale units) below which its confidence is scaled down: a note
+// onset raises the log10 level of several bands by ~0.5 or more each, while the leakage and rounding
+// flicker of a steady tone sums to a few tenths over all bands.
+constexpr double kMinBeatFlux = 1.0;
+// Beats either side of a beat over which its confidence (periodicity) is measured.
+constexpr long kConfidenceSpanBeats = 4;
 
 void validate(const BeatOptions& o) {
   auto fail = [](const char* name, double v, const char* rule) {
@@ -31,42 +47,13 @@ void validate(const BeatOptions& o) {
   if (!(o.min_downbeat_confidence >= 0.0)) fail("min_downbeat_confidence", o.min_downbeat_confidence, "must be >= 0");
 }
 
-std::vector<double> gaussian_smooth(const std::vector<double>& x, double sigma_frames) {
-  if (sigma_frames < 0.25) return x;
-  const int half = static_cast<int>(std::ceil(3.0 * sigma_frames));
-  std::vector<double> kernel(static_cast<std::size_t>(2 * half + 1));
-  double sum = 0.0;
-  for (int i = -half; i <= half; ++i) {
-    kernel[static_cast<std::size_t>(i + half)] = std::exp(-0.5 * (i / sigma_frames) * (i / sigma_frames));
-    sum += kernel[static_cast<std::size_t>(i + half)];
-  }
-  std::vector<double> y(x.size(), 0.0);
-  const long n = static_cast<long>(x.size());
-  for (long t = 0; t < n; ++t) {
-    double acc = 0.0;
-    for (int i = -half; i <= half; ++i) {
-      const long j = t + i;
-      if (j >= 0 && j < n) acc += kernel[static_cast<std::size_t>(i + half)] * x[static_cast<std::size_t>(j)];
-    }
-    y[static_cast<std::size_t>(t)] = acc / sum;
-  }
-  return y;
-}
-
-// Sub-frame position of a peak at frame f by a parabola through f - 1, f, f + 1.
+// Sub-frame position of a local maximum at frame f (core/numerics.h's parabola through f - 1, f, f + 1);
+// a frame that is not a local maximum, or at an edge, stays where it is.
 double refine_peak(const std::vector<double>& o, std::size_t f) {
   if (f == 0 || f + 1 >= o.size()) return static_cast<double>(f);
   const double y0 = o[f - 1], y1 = o[f], y2 = o[f + 1];
-  const double denom = y0 - 2.0 * y1 + y2;
-  if (!(y1 >= y0 && y1 >= y2) || denom >= 0.0) return static_cast<double>(f);
-  return static_cast<double>(f) + std::clamp(0.5 * (y0 - y2) / denom, -0.5, 0.5);
-}
-
-double percentile_of(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
+  if (!(y1 >= y0 && y1 >= y2)) return static_cast<double>(f);
+  return static_cast<double>(f) + parabolic_peak_offset(y0, y1, y2);
 }
 
 }  // namespace
@@ -107,9 +94,61 @@ int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_
   return bass[1] > bass[0] ? 1 : 0;
 }
 
-// The tempo by regression over the final beat times, and the downbeats when asked for and confident.
+// Normalized autocorrelation of o[lo, hi) at lag, with the segment mean removed.
+double window_acf(const std::vector<double>& o, long lo, long hi, long lag) {
+  lo = std::max(0L, lo);
+  hi = std::min(static_cast<long>(o.size()), hi);
+  if (hi - lo < 2 * lag + 2 || lag < 1) return 0.0;
+  double mean = 0.0;
+  for (long t = lo; t < hi; ++t) mean += o[static_cast<std::size_t>(t)];
+  mean /= static_cast<double>(hi - lo);
+  double energy = 0.0, cross = 0.0;
+  for (long t = lo; t < hi; ++t) {
+    const double x = o[static_cast<std::size_t>(t)] - mean;
+    energy += x * x;
+    if (t + lag < hi) cross += x * (o[static_cast<std::size_t>(t + lag)] - mean);
+  }
+  // Scaled for the shorter overlap at this lag, so a perfectly periodic segment gives 1.
+  const double overlap = static_cast<double>(hi - lo - lag) / static_cast<double>(hi - lo);
+  return energy > 0.0 ? cross / (energy * overlap) : 0.0;
+}
+
+// Per beat: the best normalized autocorrelation of o within +-kConfidenceSpanBeats beats, at the beat's
+// own period (mean of its two inter-beat intervals) +-2 frames, or (with pairs) at twice that period too.
+std::vector<double> beat_acf(const std::vector<double>& o, double frames_per_s, const std::vector<double>& beat_times_s,
+                             bool pairs) {
+  const std::size_t n = beat_times_s.size();
+  std::vector<double> out(n, 0.0);
+  if (n < 3) return out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(n - 1, i + 1);
+    const double period_s = (beat_times_s[b] - beat_times_s[a]) / static_cast<double>(b - a);
+    const long lag = std::lround(period_s * frames_per_s);
+    const long centre = std::lround(beat_times_s[i] * frames_per_s);
+    const long lo = centre - kConfidenceSpanBeats * lag, hi = centre + kConfidenceSpanBeats * lag + 1;
+    double best = -1.0;
+    for (long multiple = 1; multiple <= (pairs ? 2 : 1); ++multiple)
+      for (long d = -2; d <= 2; ++d) best = std::max(best, window_acf(o, lo, hi, multiple * lag + d));
+    out[i] = best;
+  }
+  return out;
+}
+
+// The tempo by regression over the final beat times, per-beat confidence, and the downbeats when asked
+// for and confident.
 void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOptions& options) {
   track.tempo_bpm = tempo_from_beats(track.beat_times_s);
+  const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * envelope.frames_per_s);
+  track.beat_confidence = beat_periodicity(o, envelope.frames_per_s, track.beat_times_s);
+  // A beat whose flux is a flicker far below one note's onset marks no onset, however periodic.
+  if (envelope.flux_scale > 0.0) {
+    const long reach = std::max(1L, std::lround(0.02 * envelope.frames_per_s));
+    for (std::size_t i = 0; i < track.beat_times_s.size(); ++i) {
+      const double flux = envelope.flux_scale * peak_near(envelope.values, envelope.frames_per_s, track.beat_times_s[i], reach);
+      track.beat_confidence[i] *= std::min(1.0, flux / kMinBeatFlux);
+    }
+  }
+  track.confidence = track.beat_confidence.empty() ? 0.0 : percentile(track.beat_confidence, 50.0);
   if (!options.downbeats) return;
   const Downbeats d = estimate_downbeats(envelope, track.beat_times_s);
   if (d.confidence >= options.min_downbeat_confidence) {
@@ -121,25 +160,99 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
 
 }  // namespace
 
-BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
-  validate(options);
-  const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
-  BeatTrack track = track_beats(envelope, tempo, options);
-  const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
-  if (!options.metrical_check || hinted || !(0.5 * tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
+namespace {
+
+TempoEstimate scaled(const TempoEstimate& tempo, double ratio) {
+  TempoEstimate out = tempo;
+  out.tempo_bpm *= ratio;
+  for (double& b : out.curve_bpm) b *= ratio;
+  return out;
+}
+
+// What a tracked level looks like: mean onset strength at its beats and at the midpoints between them,
+// and its median periodicity (beat_periodicity at the beat period alone, before the [0, 1] mapping).
+struct LevelEvidence {
+  double on = 0.0;
+  double mid = 0.0;
+  double periodicity = 0.0;
+  double mid_ratio() const { return on > 0.0 ? mid / on : 0.0; }
+};
+
+LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
+  LevelEvidence e;
+  const std::size_t n = beats_s.size();
+  if (n < 4) return e;
+  const double fps = envelope.frames_per_s;
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    e.on += peak_near(envelope.values, fps, beats_s[i], reach);
+    e.mid += peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+  }
+  e.on /= static_cast<double>(n - 1);
+  e.mid /= static_cast<double>(n - 1);
+  e.periodicity = percentile(beat_acf(envelope.values, fps, beats_s, false), 50.0);
+  return e;
+}
+
+double prior_distance(double bpm, const TempoOptions& o) { return std::abs(std::log2(bpm / o.prior_center_bpm)); }
+
+// Relative levels (see beats.h, "Metrical level"): a level with empty midpoints is a dotted or triplet
+// relative of the beat (or the tatum), so its 3:2, 3:4, 4:3, 2:3 and 3:1 relatives are tried; a level
+// with well-filled midpoints is the level below the beat's subdivision, so its double is tried. A
+// relative qualifies when it is periodic, its beats land on onsets about as strong, and (for the
+// non-binary ones) its own midpoints are filled; the qualifying level nearest the prior centre wins.
+BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  const LevelEvidence current = level_evidence(envelope, track.beat_times_s);
+  if (!(current.on > 0.0)) return track;
+  const bool empty = current.mid_ratio() < kEmptyMidpoints;
+  const bool filled = current.mid_ratio() >= kFilledMidpoints;
+  if (!empty && !filled) return track;
+  std::vector<double> ratios;
+  if (empty) ratios = {1.5, 0.75, 4.0 / 3.0, 2.0 / 3.0, 3.0};
+  else ratios = {2.0};
+  BeatTrack best = track;
+  double best_distance = empty ? std::numeric_limits<double>::infinity() : prior_distance(track.tempo.tempo_bpm, options.tempo);
+  for (double r : ratios) {
+    const double bpm = track.tempo.tempo_bpm * r;
+    if (bpm < options.tempo.min_bpm || bpm > options.tempo.max_bpm) continue;
+    BeatTrack candidate = track_beats(envelope, scaled(track.tempo, r), options);
+    const LevelEvidence e = level_evidence(envelope, candidate.beat_times_s);
+    const bool ok = e.periodicity >= kLevelPeriodicity && e.on >= kLevelOnShare * current.on &&
+                    (!empty || e.mid_ratio() >= kRelativeMidpoints);
+    const double distance = prior_distance(candidate.tempo.tempo_bpm, options.tempo);
+    if (ok && distance < best_distance) {
+      best = std::move(candidate);
+      best_distance = distance;
+    }
+  }
+  return best;
+}
+
+// The metrical check (see beats.h): a tatum-level track is lifted one level, every other beat kept.
+BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  if (!(0.5 * track.tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
   const int phase = tatum_phase(envelope, track.beat_times_s);
   if (phase < 0) return track;
   // One level up: every other beat, on the phase with the stronger bass onsets.
   BeatTrack up;
-  up.tempo = tempo;
-  up.tempo.tempo_bpm *= 0.5;
-  for (double& b : up.tempo.curve_bpm) b *= 0.5;
+  up.tempo = scaled(track.tempo, 0.5);
   for (std::size_t i = static_cast<std::size_t>(phase); i < track.beat_times_s.size(); i += 2) {
     up.beat_times_s.push_back(track.beat_times_s[i]);
     up.beat_strength.push_back(track.beat_strength[i]);
   }
   finish_track(up, envelope, options);
   return up;
+}
+
+}  // namespace
+
+BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
+  validate(options);
+  const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
+  const BeatTrack track = track_beats(envelope, tempo, options);
+  const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
+  if (!options.metrical_check || hinted) return track;
+  return lift_tatum(envelope, relative_level(envelope, track, options), options);
 }
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {
@@ -152,7 +265,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   if (n == 0 || !(tempo.tempo_bpm > 0.0)) return track;
 
   const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * fps);
-  const double loud = percentile_of(o, 0.9);
+  const double loud = percentile(o, 90.0);
   if (!(loud > 1e-9)) return track;
 
   // Where the music starts and ends: the first and last frames with a clearly non-silent onset strength.
@@ -167,7 +280,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   for (std::size_t t = 0; t < n; ++t)
     period[t] = fps * kSecondsPerMinute / tempo.bpm_at(static_cast<double>(t) / fps);
   std::vector<double> cumulative(n, 0.0);
-  std::vector<long> backlink(n, -1);
+  std::vector<int> backlink(n, -1);
   const double max_period = *std::max_element(period.begin(), period.end());
   std::vector<double> log_interval(static_cast<std::size_t>(std::lround(2.0 * max_period)) + 2, 0.0);
   for (std::size_t d = 1; d < log_interval.size(); ++d) log_interval[d] = std::log(static_cast<double>(d));
@@ -192,7 +305,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
       arg = -1;
     }
     cumulative[t] = o[t] + best;
-    backlink[t] = arg;
+    backlink[t] = static_cast<int>(arg);
   }
   // The last beat: the best cumulative score within one period of the end of the music.
   const std::size_t end_from =
@@ -200,14 +313,13 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   std::size_t last = end_from;
   for (std::size_t t = end_from; t <= std::min(n - 1, last_active + 2); ++t)
     if (cumulative[t] > cumulative[last]) last = t;
-  std::vector<std::size_t> frames;
-  for (long t = static_cast<long>(last); t >= 0; t = backlink[static_cast<std::size_t>(t)]) frames.push_back(static_cast<std::size_t>(t));
-  std::reverse(frames.begin(), frames.end());
+  const std::vector<int> frames = backtrack(backlink, static_cast<int>(last));
 
   // Drop beats in the silence before the music (a chain that started there) .
   const double margin = 0.5 * period[first_active];
   std::vector<double> times;
-  for (std::size_t f : frames) {
+  for (const int frame : frames) {
+    const auto f = static_cast<std::size_t>(frame);
     if (static_cast<double>(f) + margin < static_cast<double>(first_active)) continue;
     times.push_back(refine_peak(o, f) / fps);
     track.beat_strength.push_back(o[f]);
@@ -215,6 +327,13 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   track.beat_times_s = std::move(times);
   finish_track(track, envelope, options);
   return track;
+}
+
+std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
+                                     const std::vector<double>& beat_times_s) {
+  std::vector<double> out = beat_acf(o, frames_per_s, beat_times_s, true);
+  for (double& v : out) v = std::clamp((v - kPeriodicityFloor) / (kPeriodicityFull - kPeriodicityFloor), 0.0, 1.0);
+  return out;
 }
 
 Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<double>& beat_times_s) {

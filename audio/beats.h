@@ -10,7 +10,17 @@
 // frame whose onset strength exceeds silence_threshold times its median over active frames) and after it
 // ends are removed, so the first beat falls on the first beat-like onset, not seconds later.
 //
-// Metrical check (track_beats without a given tempo and without a hint): the tracked level is the tatum,
+// Metrical level (track_beats without a given tempo and without a hint; thresholds and figures in
+// docs/music-analysis.md): the midpoint ratio of the first track (mean onset strength at the midpoints
+// between beats over that at the beats) picks the relatives worth a try. Empty midpoints mean a tatum or a
+// dotted / triplet relative of the beat, so the DP runs again at 3/2, 3/4, 4/3, 2/3 and 3 times the tempo
+// curve; filled midpoints mean a strong subdivision, so the double is tried. A relative qualifies when its
+// beats are periodic, land on onsets about as strong, and (non-binary ones) have filled midpoints; the
+// qualifying level nearest the prior centre wins. Departure from Ellis 2007 (one prior-weighted tempo): the
+// level is chosen from on-beat vs midpoint evidence in the spirit of Klapuri, Eronen & Astola, IEEE TASLP
+// 14(1), 2006 (tatum / tactus / measure); the prior still breaks ties between octaves.
+//
+// Metrical check (after the above): the tracked level is the tatum,
 // not the beat, when the midpoints between its beats carry almost no onsets (< 10 % of the beats') and its
 // beats alternate strong/weak (even and odd beats differ by > 15 % in summed onset strength, full band or
 // bass band). Then every other beat is kept, on the phase
@@ -47,6 +57,8 @@ struct BeatTrack {
   std::vector<double> downbeat_times_s;   // bar starts (subset of beat_times_s), may be empty
   int beats_per_bar = 0;                  // 3 or 4 when downbeats were found, else 0
   double downbeat_confidence = 0.0;       // relative contrast of the chosen meter and phase
+  double confidence = 0.0;                // 0-1, median of beat_confidence (0 without beats)
+  std::vector<double> beat_confidence;    // 0-1 per beat: periodicity of O around the beat (see below)
   TempoEstimate tempo;                    // the tempo estimate the tracker followed
 };
 
@@ -56,6 +68,16 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options 
 
 // Tracks beats following a given tempo estimate (e.g. computed once and reused).
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options);
+
+// Periodicity of the (smoothed) onset envelope o around each beat: the normalized autocorrelation, over
+// the frames from four beats before to four beats after, at the beat's own period (mean of its two
+// inter-beat intervals, best lag within +-2 frames), mapped linearly from [kPeriodicityFloor,
+// kPeriodicityFull] to [0, 1]. Aperiodic envelopes (noise, a steady tone) sit near 0; music with a beat
+// near 1. Figures: docs/music-analysis.md ("Confidence").
+constexpr double kPeriodicityFloor = 0.10;
+constexpr double kPeriodicityFull = 0.40;
+std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
+                                     const std::vector<double>& beat_times_s);
 
 struct Downbeats {
   std::vector<double> downbeat_times_s;
