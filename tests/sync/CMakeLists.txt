@@ -8,6 +8,7 @@ add_executable(tests_sync
   synth/test_dance_data.cpp
   eval/test_metrics.cpp
   eval/test_variety.cpp
+  eval/test_retarget_feet.cpp
   preview/test_report.cpp
   io/test_plan_file.cpp
 )
