@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Cadence set-up for a fresh Debian 12 machine (run as root, or as a user with sudo). Idempotent.
 #
-#   scripts/setup.sh demo   install packages, build, and run the demo on the bundled example data
+#   scripts/setup.sh demo   install packages, build the `cadence` command only (tests off), and run the
+#                           demo on the bundled example data
 #   scripts/setup.sh test   install packages, build (warnings as errors), run the whole test suite:
 #                           unit + integration tests, the same under ASan+UBSan, and a bounded fuzz run
 set -euo pipefail
@@ -31,7 +32,7 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-build() {  # build DIR [cmake args...]
+build() {  # build DIR [cmake args...]: configures DIR with the args, builds all of it
   local dir="$1"; shift
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
   cmake --build "$dir" -j "$jobs"
@@ -39,14 +40,17 @@ build() {  # build DIR [cmake args...]
 
 case "$mode" in
   demo)
-    build build
+    # Only what the demo runs: the CLI, configured without tests (CADENCE_BUILD_TESTS is set in both
+    # modes, so a build/ left by one mode is reconfigured by the other).
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCADENCE_BUILD_TESTS=OFF >/dev/null
+    cmake --build build -j "$jobs" --target cadence
     bash examples/demo.sh build/cadence
     ;;
   test)
     echo "== release build (warnings are errors)"
-    build build -DCADENCE_WERROR=ON
+    build build -DCADENCE_WERROR=ON -DCADENCE_BUILD_TESTS=ON
     echo "== sanitizer build (ASan + UBSan)"
-    build build-asan -DCADENCE_WERROR=ON -DCADENCE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    build build-asan -DCADENCE_WERROR=ON -DCADENCE_BUILD_TESTS=ON -DCADENCE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
     echo "== tests under ASan + UBSan"
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
        ctest --output-on-failure -j "$jobs" -LE slow)
