@@ -7,6 +7,7 @@ add_executable(cadence
   cmd_annotate.cpp
   cmd_report.cpp
   cmd_dance.cpp
+  markers.cpp
 )
 target_include_directories(cadence PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cadence PRIVATE CADENCE_VERSION="${PROJECT_VERSION}")

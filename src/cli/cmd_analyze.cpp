@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli/markers.h"
 #include "core/atomic_file.h"
 
 namespace cadence::cli {
@@ -38,6 +39,12 @@ void setup_analyze(CLI::App& sub, AnalyzeCmdOptions& o) {
       ->check(CLI::ExistingFile);
   sub.add_option("--json", o.json_path, "write the analysis as JSON to this file ('-' = stdout)");
   sub.add_option("--beats", o.beats_path, "write the beat times (s), one per line, to this file");
+  sub.add_option("--markers", o.markers_paths,
+                 "write beat markers: OUT.txt = Audacity label track, OUT.csv = time_s,frame,bar,beat,kind "
+                 "(repeatable)");
+  sub.add_option("--fps", o.markers_fps, "frame rate of the CSV markers' frame column")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub.add_flag("--envelope", o.envelope, "include the onset envelope and the waveform summary in the JSON");
   sub.add_option("--min-bpm", o.min_bpm, "lowest tempo considered (BPM)")->capture_default_str();
   sub.add_option("--max-bpm", o.max_bpm, "highest tempo considered (BPM)")->capture_default_str();
@@ -52,6 +59,10 @@ int run_analyze(const AnalyzeCmdOptions& o) {
   options.beats.tempo.tempo_hint_bpm = o.tempo_hint_bpm;
   if (!o.json_path.empty() && o.json_path != "-") refuse_same_file(o.json_path, o.music);
   if (!o.beats_path.empty()) refuse_same_file(o.beats_path, o.music);
+  for (const std::string& path : o.markers_paths) {
+    marker_format(path, "--markers");
+    refuse_same_file(path, o.music);
+  }
   const audio::MusicAnalysis a = audio::analyze_music(o.music, options);
   for (const std::string& w : a.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -61,6 +72,8 @@ int run_analyze(const AnalyzeCmdOptions& o) {
       for (double t : a.beat_times_s) out << t << "\n";
     });
   }
+  const std::vector<BeatMarker> markers = beat_markers(a.beat_times_s, a.downbeat_times_s, a.beats_per_bar);
+  for (const std::string& path : o.markers_paths) write_markers_file(path, "--markers", markers, o.markers_fps);
   if (!o.json_path.empty()) {
     const std::string text = analysis_json(a, o.music, o.envelope).dump(2) + "\n";
     if (o.json_path == "-") {

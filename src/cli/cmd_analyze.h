@@ -2,10 +2,13 @@
 // [--tempo-hint B]`: music analysis (audio/analyze.h). Prints the tempo and the beat count; --json writes
 // tempo_bpm, beat_times_s, downbeat_times_s, beats_per_bar, beat_strength, tempo curve, duration_s,
 // sample_rate_hz, channels (and, with --envelope, the onset envelope and the waveform summary);
-// --beats writes one beat time in seconds per line. Outputs are written atomically, never over MUSIC.
+// --beats writes one beat time in seconds per line; --markers OUT.txt|OUT.csv the beat markers
+// (cli/markers.h: an Audacity label track, or CSV with frames at --fps). Outputs are written
+// atomically, never over MUSIC.
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -18,6 +21,8 @@ struct AnalyzeCmdOptions {
   std::string music;           // the music file
   std::string json_path;       // --json OUT ("-" = stdout); empty = none
   std::string beats_path;      // --beats OUT.txt; empty = none
+  std::vector<std::string> markers_paths;  // --markers OUT.txt|OUT.csv (repeatable)
+  double markers_fps = 30.0;   // --fps: frame rate of the CSV markers' frame column
   bool envelope = false;       // --envelope: include the onset envelope and waveform in the JSON
   double min_bpm = 40.0;       // --min-bpm
   double max_bpm = 240.0;      // --max-bpm

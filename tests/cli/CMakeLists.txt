@@ -7,9 +7,12 @@ add_executable(tests_cli
   test_beats.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_beats.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_annotate.cpp
+  test_markers.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/markers.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_analyze.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tests_cli PRIVATE cadence::motion cadence_catch_main CLI11::CLI11
+target_link_libraries(tests_cli PRIVATE cadence::motion cadence::audio cadence_catch_main CLI11::CLI11
   nlohmann_json::nlohmann_json cadence_warnings)
 catch_discover_tests(tests_cli)
 
