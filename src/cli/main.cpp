@@ -14,6 +14,7 @@
 #include "cli/cmd_annotate.h"
 #include "cli/cmd_report.h"
 #include "cli/cmd_dance.h"
+#include "cli/cmd_scene.h"
 
 int main(int argc, char** argv) {
   using namespace cadence::cli;
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
       add_annotate(app),
       add_report(app),
       add_dance(app),
+      add_scene(app),
   };
 
   try {
