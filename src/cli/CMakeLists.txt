@@ -17,9 +17,12 @@ target_compile_definitions(cadence PRIVATE CADENCE_VERSION="${PROJECT_VERSION}")
 # binary looks for it there, by the path from BINDIR to that folder, then in this source tree.
 file(RELATIVE_PATH cadence_script_dir_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
      ${CMAKE_INSTALL_FULL_DATADIR}/cadence/blender)
-target_compile_definitions(cadence PRIVATE
+# cadence_script_paths carries both paths to blend_scene.cpp (here and in tests_cli).
+add_library(cadence_script_paths INTERFACE)
+target_compile_definitions(cadence_script_paths INTERFACE
   CADENCE_SCRIPT_DIR_FROM_BINDIR="${cadence_script_dir_from_bindir}"
   CADENCE_SOURCE_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/share/blender")
+target_link_libraries(cadence PRIVATE cadence_script_paths)
 install(FILES ${PROJECT_SOURCE_DIR}/share/blender/cadence_scene.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cadence/blender)
 target_link_libraries(cadence PRIVATE cadence::core cadence::motion cadence::audio

@@ -14,3 +14,19 @@ add_test(NAME ${blender_test}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/demo
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_blender_test.cmake)
 set_tests_properties(${blender_test} PROPERTIES TIMEOUT 240 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)
+
+# `cadence scene` on the demo's dance (the README's demo command, seed 1): headless Blender opens the
+# .blend and checks it (check_scene.py) against `cadence inspect` and `cadence analyze`: the action
+# covers every frame, the sound strip, one marker per beat within half a frame, fps, the camera's view
+# and one Workbench render.
+set(scene_test "blender: the demo's scene has the dance, the music, a marker per beat and renders")
+add_test(NAME ${scene_test}
+  COMMAND ${CMAKE_COMMAND}
+    -DCADENCE=$<TARGET_FILE:cadence>
+    -DBLENDER=${CADENCE_BLENDER}
+    -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/check_scene.py
+    -DDATABASE=${PROJECT_SOURCE_DIR}/examples/db
+    -DMUSIC=${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/scene
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_scene_test.cmake)
+set_tests_properties(${scene_test} PROPERTIES TIMEOUT 400 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)

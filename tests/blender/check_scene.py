@@ -7,7 +7,7 @@
 #   - scene fps (fps / fps_base) = 1 / frame time, frame range 1..N;
 #   - one sound strip: the music file, starting at frame 1; audio scrubbing on;
 #   - one timeline marker per music beat, each within half a frame of its beat, named bar.beat;
-#     as many "N.1" markers (and "downbeat" kinds) as downbeats; every plan segment's clip named;
+#     as many "N.1" markers as downbeats, a kind stored per marker; every plan segment's clip named;
 #   - at the first, middle and last frame every bone lies inside the camera's view;
 #   - one Workbench render of the middle frame is not empty: the character's colour covers some pixels.
 # Prints "blender-scene: ok ..." or "blender-scene: FAILED: ..." and exits 3.

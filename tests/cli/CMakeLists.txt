@@ -10,9 +10,13 @@ add_executable(tests_cli
   test_markers.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/markers.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_analyze.cpp
+  test_scene.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/blend_scene.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_scene.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tests_cli PRIVATE cadence::motion cadence::audio cadence_catch_main CLI11::CLI11
+target_link_libraries(tests_cli PRIVATE cadence::motion cadence::audio cadence::sync cadence_script_paths
+  cadence_catch_main CLI11::CLI11
   nlohmann_json::nlohmann_json cadence_warnings)
 catch_discover_tests(tests_cli)
 
