@@ -2,8 +2,9 @@
 # The README's main command (via scripts/setup.sh demo): make the bundled example database dance to the
 # bundled example music. Usage: bash examples/demo.sh [path/to/cadence]
 # Writes out/dance.bvh (open it in Blender: File > Import > Motion Capture (.bvh)), out/dance.plan.json
-# the alignment preview out/report.html (open it in a browser) and the database's annotation index
-# out/index.json; prints the summary and the alignment check.
+# the alignment preview out/report.html (open it in a browser), the database's annotation index
+# out/index.json, the music's beat markers out/beats.txt (Audacity label track) and out/beats.csv, and,
+# when Blender is on PATH, the ready scene out/dance.blend; prints the summary and the alignment check.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cadence="${1:-$here/../build/cadence}"
@@ -12,5 +13,12 @@ cadence="${1:-$here/../build/cadence}"
 mkdir -p out
 # No --skeleton: the output uses the rig whose clips hold the most motion beats (the salsa clip
 # cmu_60_01's; it prints the choice), and the three clips on other rigs are skipped with a warning.
-"$cadence" dance "$here/music/dev_hiphop_90.wav" --db "$here/db" --index out/index.json \
+music="$here/music/dev_hiphop_90.wav"
+"$cadence" dance "$music" --db "$here/db" --index out/index.json \
   -o out/dance.bvh --plan out/dance.plan.json --report out/report.html --seed 1
+"$cadence" analyze "$music" --markers out/beats.txt --markers out/beats.csv --fps 60
+if command -v blender >/dev/null; then
+  "$cadence" scene --motion out/dance.bvh --music "$music" --plan out/dance.plan.json -o out/dance.blend
+else
+  echo "demo: no blender on PATH, so no out/dance.blend (apt-get install blender; then run cadence scene)"
+fi

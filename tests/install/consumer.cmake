@@ -8,3 +8,15 @@ run_step(out ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 run_step(out ${WORK_DIR}/build/clip_tempo ${SOURCE_DIR}/examples/db/02_01.bvh
     ${SOURCE_DIR}/examples/music/dev_hiphop_90.wav)
 message("${out}")
+
+# The installed `cadence` runs the installed Blender scene script (PREFIX/share/cadence/blender/): a
+# stand-in Blender prints the arguments it was given and fails, and the error shows them.
+file(WRITE ${WORK_DIR}/fake-blender "#!/bin/sh\necho \"args: $*\"\nexit 9\n")
+file(CHMOD ${WORK_DIR}/fake-blender PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE)
+execute_process(COMMAND ${WORK_DIR}/prefix/bin/cadence scene --motion ${SOURCE_DIR}/examples/db/02_01.bvh
+    --music ${SOURCE_DIR}/examples/music/dev_hiphop_90.wav -o ${WORK_DIR}/scene.blend
+    --blender ${WORK_DIR}/fake-blender RESULT_VARIABLE rc OUTPUT_VARIABLE scene_out ERROR_VARIABLE scene_err)
+if(NOT rc EQUAL 1 OR NOT scene_err MATCHES "--python [^ ]*/prefix/share/cadence/blender/cadence_scene.py")
+  message(FATAL_ERROR "the installed cadence did not run the installed scene script (exit ${rc}):\n${scene_err}")
+endif()
+message("installed scene script found: ${CMAKE_MATCH_0}")
