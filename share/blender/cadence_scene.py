@@ -202,7 +202,7 @@ def add_light_and_world(scene):
 
 def add_music(scene, desc):
     editor = scene.sequence_editor_create()
-    strips = getattr(editor, "strips", None) or editor.sequences  # 'strips' from Blender 4.4 on
+    strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # strips: Blender 4.4 on
     strip = strips.new_sound("music", desc["music_path"], 1, 1)
     scene.use_audio_scrub = True
     scene.sync_mode = "AUDIO_SYNC"
