@@ -171,6 +171,11 @@ std::string temporary_name(const fs::path& output, const std::string& extension)
 
 }  // namespace
 
+std::vector<BeatMarker> scene_markers(const audio::MusicAnalysis& music, const std::vector<NamedStart>& segment_starts) {
+  return with_starts(beat_markers(music.beat_times_s, music.downbeat_times_s, music.beats_per_bar), segment_starts,
+                     MarkerKind::segment);
+}
+
 double guess_metres_per_unit(const motion::Skeleton& skeleton) {
   const double height = motion::rest_height(skeleton, motion::guess_up_axis(skeleton));
   if (!(height > 0.0) || !std::isfinite(height)) return 1.0;
@@ -210,17 +215,24 @@ fs::path find_blender(const std::string& option_value, const std::string& comman
                 "or name it with --blender PATH");
 }
 
-std::string write_blend_scene(const fs::path& output, const motion::Motion& motion, const fs::path& motion_path,
-                       const fs::path& music_path, const std::vector<BeatMarker>& markers,
-                       const BlendSceneOptions& options) {
+void check_blend_scene_setup(const fs::path& output, const BlendSceneOptions& options) {
   const std::string& cmd = options.command;
   std::string ext = output.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext != ".blend") throw ParameterError(cmd + ": " + output.string() + ": the scene's file name must end in .blend");
-  refuse_same_file(output, motion_path);
-  refuse_same_file(output, music_path);
   if (options.metres_per_file_unit < 0.0 || !std::isfinite(options.metres_per_file_unit))
     throw ParameterError(cmd + ": --scale=" + std::to_string(options.metres_per_file_unit) + " must be > 0 (0 = guess)");
+  find_blender(options.blender, cmd);
+  find_scene_script();
+}
+
+std::string write_blend_scene(const fs::path& output, const motion::Motion& motion, const fs::path& motion_path,
+                       const fs::path& music_path, const std::vector<BeatMarker>& markers,
+                       const BlendSceneOptions& options) {
+  const std::string& cmd = options.command;
+  check_blend_scene_setup(output, options);
+  refuse_same_file(output, motion_path);
+  refuse_same_file(output, music_path);
   const fs::path blender = find_blender(options.blender, cmd);
   const fs::path script = find_scene_script();
   const double scale =

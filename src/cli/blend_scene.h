@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "audio/analyze.h"
 #include "cli/markers.h"
 #include "motion/motion.h"
 
@@ -24,6 +25,15 @@ struct BlendSceneOptions {
 // pose's height (motion/skeleton.h rest_height) is a person's, 1.2-2.3 m; otherwise the scale that
 // makes the character 1.75 m tall. A character without height gives 1.
 double guess_metres_per_unit(const motion::Skeleton& skeleton);
+
+// The scene's markers: one per beat of the music (beat_markers), each segment start (a plan segment's
+// output start time and clip name) on its nearest beat (with_starts, kind segment).
+std::vector<BeatMarker> scene_markers(const audio::MusicAnalysis& music, const std::vector<NamedStart>& segment_starts);
+
+// The checks write_blend_scene makes before it runs Blender, for callers that want them before long work
+// (analysis, planning): the output is a .blend, --scale is valid, Blender and the script are found.
+// Throws as write_blend_scene.
+void check_blend_scene_setup(const std::filesystem::path& output, const BlendSceneOptions& options);
 
 // Builds the scene and writes it to `output` (.blend) atomically: Blender saves a temporary file beside
 // it, renamed over `output` only when Blender reported success. `motion` is the dance as read from

@@ -7,7 +7,6 @@
 
 #include "audio/analyze.h"
 #include "cli/blend_scene.h"
-#include "cli/markers.h"
 #include "motion/bvh.h"
 #include "sync/report.h"
 
@@ -31,19 +30,17 @@ void setup_scene(CLI::App& sub, SceneCmdOptions& o) {
 }
 
 int run_scene(const SceneCmdOptions& o) {
-  const motion::Motion dance = motion::read_bvh(o.motion);
-  const audio::MusicAnalysis music = audio::analyze_music(o.music);
-  for (const std::string& w : music.warnings) std::cerr << "warning: " << w << "\n";
-  std::vector<BeatMarker> markers = beat_markers(music.beat_times_s, music.downbeat_times_s, music.beats_per_bar);
-  if (!o.plan.empty()) {
-    std::vector<NamedStart> starts;
-    for (const sync::ReportSegment& s : sync::read_report_plan(o.plan).segments) starts.push_back({s.start_s, s.clip});
-    markers = with_starts(std::move(markers), starts, MarkerKind::segment);
-  }
   BlendSceneOptions options;
   options.blender = o.blender;
   options.metres_per_file_unit = o.metres_per_file_unit;
-  const std::string summary = write_blend_scene(o.output, dance, o.motion, o.music, markers, options);
+  check_blend_scene_setup(o.output, options);
+  const motion::Motion dance = motion::read_bvh(o.motion);
+  const audio::MusicAnalysis music = audio::analyze_music(o.music);
+  for (const std::string& w : music.warnings) std::cerr << "warning: " << w << "\n";
+  std::vector<NamedStart> starts;
+  if (!o.plan.empty())
+    for (const sync::ReportSegment& s : sync::read_report_plan(o.plan).segments) starts.push_back({s.start_s, s.clip});
+  const std::string summary = write_blend_scene(o.output, dance, o.motion, o.music, scene_markers(music, starts), options);
   std::cout << "wrote " << o.output << ": " << summary << "\n";
   return kExitOk;
 }
