@@ -8,7 +8,8 @@
 #include "audio/analyze.h"
 #include "cli/blend_scene.h"
 #include "motion/bvh.h"
-#include "sync/report.h"
+#include "sync/io/plan_file.h"
+#include "sync/preview/report.h"
 
 namespace cadence::cli {
 

@@ -11,9 +11,12 @@
 #include "motion/bvh.h"
 #include "motion/motion_beats.h"
 #include "motion/rotation.h"
-#include "sync/alignment.h"
-#include "sync/dance.h"
-#include "synthetic.h"
+#include "sync/eval/alignment.h"
+#include "sync/io/clip_database.h"
+#include "sync/io/plan_file.h"
+#include "sync/synth/dance.h"
+#include "sync/synth/render.h"
+#include "sync/synthetic.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -111,7 +114,7 @@ TEST_CASE("the written dance passes the alignment check and has smooth junctions
   // the written BVH.
   std::vector<ClipInput> clips = synthetic_inputs();
   for (ClipInput& in : clips) {
-    in.beat_times_s = planning_beats(motion::detect_motion_beats(in.motion), in.motion.frame_time_s);
+    in.beat_times_s = motion::planning_beats(motion::detect_motion_beats(in.motion), in.motion.frame_time_s);
     REQUIRE(in.beat_times_s.size() >= 10);
   }
   const MusicBeats music = synthetic_music(0.52, 36);
