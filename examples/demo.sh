@@ -14,11 +14,12 @@ mkdir -p out
 # No --skeleton: the output uses the rig whose clips hold the most motion beats (the salsa clip
 # cmu_60_01's; it prints the choice), and the three clips on other rigs are skipped with a warning.
 music="$here/music/dev_hiphop_90.wav"
-"$cadence" dance "$music" --db "$here/db" --index out/index.json \
-  -o out/dance.bvh --plan out/dance.plan.json --report out/report.html --seed 1
-"$cadence" analyze "$music" --markers out/beats.txt --markers out/beats.csv --fps 60
+blend=()
 if command -v blender >/dev/null; then
-  "$cadence" scene --motion out/dance.bvh --music "$music" --plan out/dance.plan.json -o out/dance.blend
+  blend=(--blend out/dance.blend)
 else
-  echo "demo: no blender on PATH, so no out/dance.blend (apt-get install blender; then run cadence scene)"
+  echo "demo: no blender on PATH, so no out/dance.blend (apt-get install blender, or cadence scene later)"
 fi
+"$cadence" dance "$music" --db "$here/db" --index out/index.json \
+  -o out/dance.bvh --plan out/dance.plan.json --report out/report.html --seed 1 "${blend[@]}"
+"$cadence" analyze "$music" --markers out/beats.txt --markers out/beats.csv --fps 60

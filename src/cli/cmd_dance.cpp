@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "audio/analyze.h"
+#include "cli/blend_scene.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "motion/annotation.h"
@@ -43,6 +44,8 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the rig whose usable clips hold the most motion beats)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
+  sub.add_option("--blend", options.blend, "also write a ready Blender scene of the dance (as `cadence scene`)");
+  sub.add_option("--blender", options.blender, "Blender executable for --blend (default: `blender` on PATH)");
 }
 
 namespace {
@@ -86,6 +89,13 @@ int run_dance(const DanceCliOptions& options) {
   if (fs::path(output).lexically_normal() == plan_path.lexically_normal())
     throw ParameterError("dance: --plan and -o name the same file " + output.string());
   if (!fs::is_directory(database)) throw IoError(database.string() + ": not a directory");
+  BlendSceneOptions scene;
+  scene.blender = options.blender;
+  scene.command = "dance";
+  if (!options.blend.empty()) {
+    refuse_same_file(options.blend, music_path);
+    check_blend_scene_setup(options.blend, scene);  // before the long work: Blender and the script exist
+  }
 
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
   for (const std::string& w : analysis.warnings) std::cerr << "warning: " << w << "\n";
@@ -151,11 +161,21 @@ int run_dance(const DanceCliOptions& options) {
     sync::write_dance_report(options.report, written, result, music, analysis, music_path, output.string(),
                              plan_path.string());
 
+  std::string scene_summary;
+  if (!options.blend.empty()) {
+    std::vector<NamedStart> starts;
+    for (std::size_t i = 0; i < result.plan.segments.size() && i < result.segments.size(); ++i)
+      starts.push_back({result.segments[i].start_s,
+                        result.database.clips[static_cast<std::size_t>(result.plan.segments[i].clip)].name});
+    scene_summary = write_blend_scene(options.blend, written, output, music_path, scene_markers(analysis, starts), scene);
+  }
+
   std::cout << "music: " << music_path.string() << ", " << analysis.tempo_bpm << " BPM, " << music.beat_times_s.size()
             << " beats, " << analysis.duration_s << " s\n";
   std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check);
   std::cout << "wrote " << output.string() << " and " << plan_path.string()
             << (options.report.empty() ? std::string() : " and " + options.report) << "\n";
+  if (!options.blend.empty()) std::cout << "wrote " << options.blend << ": " << scene_summary << "\n";
   return kExitOk;
 }
 

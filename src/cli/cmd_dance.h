@@ -1,11 +1,12 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
 //                [--max-speed-change 0.25] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--blend-window-beats 0.75]
-//                [--index FILE]`:
+//                [--index FILE] [--report REPORT.html] [--blend OUT.blend [--blender PATH]]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
 // stale), plans, warps
 // and blends clips so motion beats land on the music's beats (sync/synth/dance.h), writes the BVH and the plan
 // JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
-// (sync/eval/alignment.h) and prints a summary. Deterministic for a given seed.
+// (sync/eval/alignment.h) and prints a summary; --blend also writes the ready Blender scene of the
+// written BVH, as `cadence scene` (cli/blend_scene.h). Deterministic for a given seed.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +29,8 @@ struct DanceCliOptions {
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods
   std::string report;            // optional HTML alignment report (sync/preview/report.h), as `cadence report`
+  std::string blend;             // optional Blender scene (cli/blend_scene.h), as `cadence scene`
+  std::string blender;           // --blender PATH for --blend; empty: `blender` on PATH
 };
 
 void setup_dance(CLI::App& sub, DanceCliOptions& options);

@@ -15,8 +15,8 @@ add_test(NAME ${blender_test}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_blender_test.cmake)
 set_tests_properties(${blender_test} PROPERTIES TIMEOUT 240 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)
 
-# `cadence scene` on the demo's dance (the README's demo command, seed 1): headless Blender opens the
-# .blend and checks it (check_scene.py) against `cadence inspect` and `cadence analyze`: the action
+# The demo's scene (`cadence dance --blend`, seed 1) and `cadence scene` of the same dance: headless
+# Blender opens each .blend and checks it (check_scene.py) against `cadence inspect` and `cadence analyze`: the action
 # covers every frame, the sound strip, one marker per beat within half a frame, fps, the camera's view
 # and one Workbench render.
 set(scene_test "blender: the demo's scene has the dance, the music, a marker per beat and renders")

@@ -57,3 +57,10 @@ cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
 cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh must not be a \\.bvh file"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
 cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
+cadence_cli_test(scene_missing_blender 1 "error: scene: --blender [^\n]*no_such_blender: not an executable file"
+  scene --motion ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --music ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
+  -o ${CMAKE_CURRENT_BINARY_DIR}/no_scene.blend --blender ${fixtures}/no_such_blender)
+cadence_cli_test(dance_blend_missing_blender 1 "error: dance: --blender [^\n]*no_such_blender: not an executable file"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+  -o ${CMAKE_CURRENT_BINARY_DIR}/no_dance.bvh --blend ${CMAKE_CURRENT_BINARY_DIR}/no_dance.blend
+  --blender ${fixtures}/no_such_blender)
