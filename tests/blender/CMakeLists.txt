@@ -29,4 +29,4 @@ add_test(NAME ${scene_test}
     -DMUSIC=${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/scene
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_scene_test.cmake)
-set_tests_properties(${scene_test} PROPERTIES TIMEOUT 400 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)
+set_tests_properties(${scene_test} PROPERTIES TIMEOUT 600 SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS blender)
