@@ -15,6 +15,7 @@
 #include "cli/cmd_report.h"
 #include "cli/cmd_dance.h"
 #include "cli/cmd_retarget.h"
+#include "cli/cmd_scene.h"
 
 int main(int argc, char** argv) {
   using namespace cadence::cli;
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
       add_report(app),
       add_dance(app),
       add_retarget(app),
+      add_scene(app),
   };
 
   try {

@@ -9,9 +9,16 @@ add_executable(tests_cli
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_annotate.cpp
   test_retarget.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_retarget.cpp
+  test_markers.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/markers.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_analyze.cpp
+  test_scene.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/blend_scene.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_scene.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tests_cli PRIVATE cadence::motion cadence_catch_main CLI11::CLI11
+target_link_libraries(tests_cli PRIVATE cadence::motion cadence::audio cadence::sync cadence_script_paths
+  cadence_catch_main CLI11::CLI11
   nlohmann_json::nlohmann_json cadence_warnings)
 catch_discover_tests(tests_cli)
 
@@ -75,3 +82,10 @@ cadence_cli_test(retarget_map_two_sources 1 "error: [^\n]*joint_map_duplicate\\.
   retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
   -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_bad.bvh --joint-map ${fixtures}/joint_map_duplicate.txt)
 cadence_cli_test(retarget_missing_to 2 "--to is required" retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh -o x.bvh)
+cadence_cli_test(scene_missing_blender 1 "error: scene: --blender [^\n]*no_such_blender: not an executable file"
+  scene --motion ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --music ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
+  -o ${CMAKE_CURRENT_BINARY_DIR}/no_scene.blend --blender ${fixtures}/no_such_blender)
+cadence_cli_test(dance_blend_missing_blender 1 "error: dance: --blender [^\n]*no_such_blender: not an executable file"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+  -o ${CMAKE_CURRENT_BINARY_DIR}/no_dance.bvh --blend ${CMAKE_CURRENT_BINARY_DIR}/no_dance.blend
+  --blender ${fixtures}/no_such_blender)
