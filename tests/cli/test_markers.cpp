@@ -171,7 +171,7 @@ TEST_CASE("CSV frames are the nearest frames to the beat times", "[cli][markers]
   REQUIRE_THROWS_AS(write_marker_csv(out, {}, 0.0), ParameterError);
 }
 
-TEST_CASE("--markers accepts .txt and .csv only", "[cli][markers]") {
+TEST_CASE("analyze --markers accepts .txt and .csv only", "[cli][markers]") {
   CHECK(marker_format("a/b.TXT", "--markers") == MarkerFormat::audacity_labels);
   CHECK(marker_format("b.csv", "--markers") == MarkerFormat::csv);
   REQUIRE_THROWS_WITH(marker_format("beats.json", "--markers"),
