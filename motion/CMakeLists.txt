@@ -6,6 +6,9 @@ add_library(cadence_motion
   bvh.cpp
   motion_beats.cpp
   annotation.cpp
+  contacts.cpp
+  leg_ik.cpp
+  foot_skating.cpp
 )
 add_library(cadence::motion ALIAS cadence_motion)
 target_include_directories(cadence_motion PUBLIC
@@ -35,4 +38,5 @@ install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h annotation.h
+  contacts.h leg_ik.h foot_skating.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cadence/motion)

@@ -8,6 +8,9 @@ add_executable(tests_motion
   test_motion_beats.cpp
   test_annotation.cpp
   test_beats_shared.cpp
+  test_contacts.cpp
+  test_leg_ik.cpp
+  test_foot_skating.cpp
 )
 target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_motion)

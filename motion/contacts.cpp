@@ -1,0 +1,225 @@
+#include "motion/contacts.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "core/beat_metrics.h"
+#include "core/error.h"
+#include "core/units.h"
+
+namespace cadence::motion {
+
+namespace {
+
+// The leg above End Site `site`, or a chain with hip == -1 when the bones above it are not a leg.
+LegChain leg_above(const Skeleton& skeleton, int site, double long_bone) {
+  LegChain leg;
+  const EndSite& end = skeleton.end_sites[static_cast<std::size_t>(site)];
+  int below = -1;  // the chain joint under `joint`, towards the End Site
+  for (int joint = end.parent; joint > 0; below = joint, joint = skeleton.parents[static_cast<std::size_t>(joint)]) {
+    if (skeleton.offsets[static_cast<std::size_t>(joint)].norm() < long_bone) continue;
+    const int knee = skeleton.parents[static_cast<std::size_t>(joint)];
+    if (knee <= 0 || skeleton.offsets[static_cast<std::size_t>(knee)].norm() < long_bone) return leg;
+    leg.ankle = joint;
+    leg.knee = knee;
+    leg.hip = skeleton.parents[static_cast<std::size_t>(knee)];
+    leg.toe_point = below >= 0 ? below : skeleton.joint_count() + site;
+    leg.name = skeleton.names[static_cast<std::size_t>(joint)];
+    return leg;
+  }
+  return leg;
+}
+
+void check_option(bool ok, const char* name, double value, const char* rule) {
+  if (!ok) throw ParameterError(std::string("contacts: ") + name + "=" + std::to_string(value) + " must be " + rule);
+}
+
+// Per frame: whether the point is near its planted height and slow, for the enter and exit thresholds.
+struct PointState {
+  std::vector<char> enter, stay;
+};
+
+PointState point_state(const PointMatrix& points, int point, int up, double planted, double frame_time_s,
+                       int half_baseline, double metres_per_unit, const ContactOptions& options) {
+  const int frames = static_cast<int>(points.rows());
+  PointState out;
+  out.enter.assign(static_cast<std::size_t>(frames), 0);
+  out.stay.assign(static_cast<std::size_t>(frames), 0);
+  for (int f = 0; f < frames; ++f) {
+    const int a = std::max(0, f - half_baseline), b = std::min(frames - 1, f + half_baseline);
+    if (a == b) continue;
+    const Eigen::Vector3d d = points.block<1, 3>(b, 3 * point).transpose() - points.block<1, 3>(a, 3 * point).transpose();
+    // [units] * [m/unit] / ([frames] * [s/frame]) = [m/s]
+    const double speed_m_s = d.norm() * metres_per_unit / frames_to_seconds(b - a, frame_time_s);
+    const double height_m = (points(f, 3 * point + up) - planted) * metres_per_unit;
+    const auto s = static_cast<std::size_t>(f);
+    out.enter[s] = height_m < options.enter_height_m && speed_m_s < options.enter_speed_m_s;
+    out.stay[s] = height_m < options.exit_height_m && speed_m_s < options.exit_speed_m_s;
+  }
+  return out;
+}
+
+std::vector<ContactInterval> intervals_of(const std::vector<char>& mask) {
+  std::vector<ContactInterval> out;
+  const int n = static_cast<int>(mask.size());
+  for (int f = 0; f < n;) {
+    if (!mask[static_cast<std::size_t>(f)]) {
+      ++f;
+      continue;
+    }
+    int last = f;
+    while (last + 1 < n && mask[static_cast<std::size_t>(last + 1)]) ++last;
+    out.push_back({f, last});
+    f = last + 1;
+  }
+  return out;
+}
+
+// Closes gaps of at most max_gap frames, then drops contacts shorter than min_frames.
+std::vector<ContactInterval> clean_intervals(const std::vector<ContactInterval>& raw, int max_gap, int min_frames) {
+  std::vector<ContactInterval> merged;
+  for (const ContactInterval& c : raw) {
+    if (!merged.empty() && c.first_frame - merged.back().last_frame - 1 <= max_gap)
+      merged.back().last_frame = c.last_frame;
+    else
+      merged.push_back(c);
+  }
+  std::vector<ContactInterval> out;
+  std::copy_if(merged.begin(), merged.end(), std::back_inserter(out),
+               [&](const ContactInterval& c) { return c.frame_count() >= min_frames; });
+  return out;
+}
+
+}  // namespace
+
+std::vector<LegChain> find_legs(const Skeleton& skeleton) {
+  const int joints = skeleton.joint_count();
+  if (joints == 0 || skeleton.end_sites.empty()) return {};
+  const int up = static_cast<int>(guess_up_axis(skeleton));
+  const std::vector<Eigen::Vector3d> rest = rest_points(skeleton);
+  double lo = rest.front()[up], hi = lo;
+  for (const Eigen::Vector3d& p : rest) {
+    lo = std::min(lo, p[up]);
+    hi = std::max(hi, p[up]);
+  }
+  const double long_bone = kMinLegBoneFraction * (hi - lo);
+  const double limit = lo + 0.25 * (hi - lo);
+  std::vector<int> sites(skeleton.end_sites.size());
+  std::iota(sites.begin(), sites.end(), 0);
+  const auto height = [&](int site) { return rest[static_cast<std::size_t>(joints + site)][up]; };
+  std::stable_sort(sites.begin(), sites.end(), [&](int a, int b) { return height(a) < height(b); });
+  std::vector<LegChain> legs;
+  for (int site : sites) {
+    if (legs.size() == 2 || height(site) > limit) break;
+    LegChain leg = leg_above(skeleton, site, long_bone);
+    if (leg.hip < 0) continue;
+    const bool known = std::any_of(legs.begin(), legs.end(), [&](const LegChain& l) { return l.ankle == leg.ankle; });
+    if (!known) legs.push_back(std::move(leg));
+  }
+  return legs;
+}
+
+double leg_length(const Skeleton& skeleton, const LegChain& leg) {
+  return skeleton.offsets[static_cast<std::size_t>(leg.knee)].norm() +
+         skeleton.offsets[static_cast<std::size_t>(leg.ankle)].norm();
+}
+
+double metres_per_unit(const Skeleton& skeleton, const std::vector<LegChain>& legs) {
+  if (legs.empty()) throw ParameterError("contacts: the rig has no legs to take its scale from");
+  double sum = 0.0;
+  for (const LegChain& leg : legs) {
+    const double length = leg_length(skeleton, leg);
+    if (!(length > 0.0)) throw ParameterError("contacts: leg " + leg.name + " has zero length");
+    sum += length;
+  }
+  return kReferenceLegLength_m / (sum / static_cast<double>(legs.size()));
+}
+
+void validate(const ContactOptions& o) {
+  check_option(o.enter_height_m > 0.0, "enter_height_m", o.enter_height_m, "> 0");
+  check_option(o.exit_height_m >= o.enter_height_m, "exit_height_m", o.exit_height_m, ">= enter_height_m");
+  check_option(o.enter_speed_m_s > 0.0, "enter_speed_m_s", o.enter_speed_m_s, "> 0");
+  check_option(o.exit_speed_m_s >= o.enter_speed_m_s, "exit_speed_m_s", o.exit_speed_m_s, ">= enter_speed_m_s");
+  check_option(o.speed_baseline_s >= 0.0, "speed_baseline_s", o.speed_baseline_s, ">= 0");
+  check_option(o.floor_percentile >= 0.0 && o.floor_percentile <= 100.0, "floor_percentile", o.floor_percentile,
+               "in [0, 100]");
+  check_option(o.max_planted_height_m > 0.0, "max_planted_height_m", o.max_planted_height_m, "> 0");
+  check_option(o.min_contact_s >= 0.0, "min_contact_s", o.min_contact_s, ">= 0");
+  check_option(o.max_gap_s >= 0.0, "max_gap_s", o.max_gap_s, ">= 0");
+}
+
+ClipContacts detect_contacts(const Motion& motion, const ContactOptions& options) {
+  validate(options);
+  const std::vector<LegChain> legs = find_legs(motion.skeleton);
+  ClipContacts out;
+  out.up = guess_world_up_axis(motion);
+  out.frame_count = motion.frame_count();
+  if (legs.empty()) return out;
+  return detect_contacts(forward_kinematics(motion), motion.frame_time_s, legs, out.up,
+                         metres_per_unit(motion.skeleton, legs), options);
+}
+
+ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, const std::vector<LegChain>& legs,
+                             Axis up, double metres_per_unit, const ContactOptions& options) {
+  validate(options);
+  check_option(frame_time_s > 0.0, "frame_time_s", frame_time_s, "> 0");
+  check_option(metres_per_unit > 0.0, "metres_per_unit", metres_per_unit, "> 0");
+  const int point_count = static_cast<int>(points.cols() / 3);
+  for (const LegChain& leg : legs)
+    for (int p : {leg.ankle, leg.toe_point})
+      if (p < 0 || p >= point_count)
+        throw ParameterError("contacts: point " + std::to_string(p) + " of leg " + leg.name + " is outside the " +
+                             std::to_string(point_count) + " points");
+  ClipContacts out;
+  out.up = up;
+  out.metres_per_unit = metres_per_unit;
+  out.frame_count = static_cast<int>(points.rows());
+  if (legs.empty() || out.frame_count == 0) {
+    for (const LegChain& leg : legs) out.feet.push_back({leg, {}});
+    return out;
+  }
+  const int axis = static_cast<int>(up);
+  const auto frames = static_cast<std::size_t>(out.frame_count);
+  std::vector<double> lowest(frames, std::numeric_limits<double>::infinity());
+  for (const LegChain& leg : legs)
+    for (int p : {leg.ankle, leg.toe_point})
+      for (std::size_t f = 0; f < frames; ++f)
+        lowest[f] = std::min(lowest[f], points(static_cast<Eigen::Index>(f), 3 * p + axis));
+  out.ground_height = percentile(lowest, options.floor_percentile);
+  const double cap = out.ground_height + options.max_planted_height_m / metres_per_unit;
+  // [s] / [s/frame] = [frames]
+  const int half_baseline = std::max(1, static_cast<int>(std::lround(seconds_to_frames(0.5 * options.speed_baseline_s, frame_time_s))));
+  const int max_gap = static_cast<int>(std::floor(seconds_to_frames(options.max_gap_s, frame_time_s) + 1e-9));
+  const int min_frames = static_cast<int>(std::ceil(seconds_to_frames(options.min_contact_s, frame_time_s) - 1e-9));
+
+  for (const LegChain& leg : legs) {
+    std::vector<PointState> states;
+    for (int p : {leg.ankle, leg.toe_point}) {
+      std::vector<double> heights(frames);
+      for (std::size_t f = 0; f < frames; ++f) heights[f] = points(static_cast<Eigen::Index>(f), 3 * p + axis);
+      const double planted = std::min(percentile(heights, options.floor_percentile), cap);
+      states.push_back(point_state(points, p, axis, planted, frame_time_s, half_baseline, metres_per_unit, options));
+    }
+    std::vector<char> mask(frames, 0);
+    bool down = false;
+    for (std::size_t f = 0; f < frames; ++f) {
+      const bool enter = states[0].enter[f] || states[1].enter[f];
+      const bool stay = states[0].stay[f] || states[1].stay[f];
+      down = down ? stay : enter;
+      mask[f] = down;
+    }
+    out.feet.push_back({leg, clean_intervals(intervals_of(mask), max_gap, std::max(1, min_frames))});
+  }
+  return out;
+}
+
+std::vector<char> contact_mask(const FootContacts& foot, int frame_count) {
+  std::vector<char> mask(static_cast<std::size_t>(std::max(0, frame_count)), 0);
+  for (const ContactInterval& c : foot.contacts)
+    for (int f = std::max(0, c.first_frame); f <= c.last_frame && f < frame_count; ++f) mask[static_cast<std::size_t>(f)] = 1;
+  return mask;
+}
+
+}  // namespace cadence::motion
