@@ -11,6 +11,8 @@
 #include <Eigen/Geometry>
 
 #include "core/error.h"
+#include "core/units.h"
+#include "motion/fk.h"
 #include "motion/rotation.h"
 
 namespace cadence::motion {
@@ -95,6 +97,31 @@ Eigen::Vector3d perpendicular(const Eigen::Vector3d& v, const Eigen::Vector3d& u
 // Law of cosines: the angle opposite side c in a triangle of sides a, b, c.
 double opposite_angle(double a, double b, double c) {
   return std::acos(std::clamp((a * a + b * b - c * c) / (2.0 * a * b), -1.0, 1.0));
+}
+
+// Per frame the value of largest magnitude within +-half frames, sign by sign (a need for lowering and
+// one for raising are widened apart, then added), then the mean over +-half frames: a smooth curve that
+// meets every frame's need.
+std::vector<double> widen_and_average(const std::vector<double>& values, int half) {
+  const int n = static_cast<int>(values.size());
+  const auto window = [&](int f, auto&& reduce, double start) {
+    double acc = start;
+    for (int g = std::max(0, f - half); g <= std::min(n - 1, f + half); ++g) acc = reduce(acc, values[static_cast<std::size_t>(g)]);
+    return acc;
+  };
+  std::vector<double> widened(values.size());
+  for (int f = 0; f < n; ++f)
+    widened[static_cast<std::size_t>(f)] =
+        window(f, [](double a, double v) { return std::min(a, v); }, 0.0) +
+        window(f, [](double a, double v) { return std::max(a, v); }, 0.0);
+  std::vector<double> out(values.size());
+  for (int f = 0; f < n; ++f) {
+    double sum = 0.0;
+    const int a = std::max(0, f - half), b = std::min(n - 1, f + half);
+    for (int g = a; g <= b; ++g) sum += widened[static_cast<std::size_t>(g)];
+    out[static_cast<std::size_t>(f)] = sum / (b - a + 1);
+  }
+  return out;
 }
 
 }  // namespace
@@ -265,6 +292,85 @@ std::vector<double> contact_weights(const std::vector<ContactInterval>& contacts
       out[static_cast<std::size_t>(f)] = t * t * (3.0 - 2.0 * t);
     }
   }
+  return out;
+}
+
+PinResult pin_feet(const Motion& motion, const std::vector<FootContacts>& feet, Axis up, const PinOptions& options) {
+  validate(options.ik);
+  if (!(options.ease_s >= 0.0))
+    throw ParameterError("pin feet: ease_s=" + std::to_string(options.ease_s) + " must be >= 0");
+  if (!(options.lift_smoothing_s >= 0.0))
+    throw ParameterError("pin feet: lift_smoothing_s=" + std::to_string(options.lift_smoothing_s) + " must be >= 0");
+  const Skeleton& skeleton = motion.skeleton;
+  for (const FootContacts& foot : feet) check_leg(skeleton, foot.leg);
+  const int frames = motion.frame_count();
+  const int axis = static_cast<int>(up);
+  PinResult out;
+  out.motion = motion;
+  out.root_lift.assign(static_cast<std::size_t>(frames), 0.0);
+  if (frames == 0 || feet.empty()) return out;
+
+  const PointMatrix points = forward_kinematics(motion);
+  const auto point = [&](int f, int p) { return Eigen::Vector3d(points.block<1, 3>(f, 3 * p).transpose()); };
+  // [s] / [s/frame] = [frames]
+  const int ease = static_cast<int>(std::lround(seconds_to_frames(options.ease_s, motion.frame_time_s)));
+  const int half = static_cast<int>(std::lround(seconds_to_frames(options.lift_smoothing_s, motion.frame_time_s)));
+
+  // Per foot and frame: the IK weight and the goal (the contact's mean ground position, the animated height).
+  std::vector<std::vector<double>> weights;
+  std::vector<std::vector<Eigen::Vector3d>> goals;
+  for (const FootContacts& foot : feet) {
+    std::vector<double> w = contact_weights(foot.contacts, frames, ease);
+    std::vector<Eigen::Vector3d> goal(static_cast<std::size_t>(frames), Eigen::Vector3d::Zero());
+    for (const ContactInterval& c : foot.contacts) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      double total = 0.0;
+      for (int f = std::max(0, c.first_frame); f <= std::min(c.last_frame, frames - 1); ++f) {
+        sum += w[static_cast<std::size_t>(f)] * point(f, foot.leg.ankle);
+        total += w[static_cast<std::size_t>(f)];
+      }
+      if (!(total > 0.0)) continue;
+      const Eigen::Vector3d mean = sum / total;
+      for (int f = std::max(0, c.first_frame); f <= std::min(c.last_frame, frames - 1); ++f) {
+        Eigen::Vector3d g = mean;
+        g[axis] = point(f, foot.leg.ankle)[axis];
+        goal[static_cast<std::size_t>(f)] = g;
+      }
+    }
+    weights.push_back(std::move(w));
+    goals.push_back(std::move(goal));
+  }
+
+  const int lift_column = position_columns(skeleton, 0)[static_cast<std::size_t>(axis)];
+  if (lift_column >= 0) {
+    std::vector<double> need(static_cast<std::size_t>(frames), 0.0);
+    for (int f = 0; f < frames; ++f) {
+      std::vector<Eigen::Vector3d> hips, targets;
+      std::vector<double> reach;
+      for (std::size_t i = 0; i < feet.size(); ++i) {
+        const double w = weights[i][static_cast<std::size_t>(f)];
+        if (!(w > 0.0)) continue;
+        const LegChain& leg = feet[i].leg;
+        const Eigen::Vector3d hip = point(f, leg.hip), knee = point(f, leg.knee), ankle = point(f, leg.ankle);
+        hips.push_back(hip);
+        targets.push_back(ankle + w * (goals[i][static_cast<std::size_t>(f)] - ankle));
+        reach.push_back(leg_reach((knee - hip).norm(), (ankle - knee).norm(), (ankle - hip).norm(), options.ik).start);
+      }
+      need[static_cast<std::size_t>(f)] = root_lift_for_reach(hips, targets, reach, up);
+    }
+    out.root_lift = widen_and_average(need, half);
+    for (int f = 0; f < frames; ++f) out.motion.channels(f, lift_column) += out.root_lift[static_cast<std::size_t>(f)];
+  }
+
+  for (int f = 0; f < frames; ++f)
+    for (std::size_t i = 0; i < feet.size(); ++i) {
+      const double w = weights[i][static_cast<std::size_t>(f)];
+      if (!(w > 0.0)) continue;
+      const LegIkResult r = apply_leg_ik(skeleton, feet[i].leg, goals[i][static_cast<std::size_t>(f)], w, options.ik,
+                                         out.motion.channels.row(f).data());
+      out.max_shortfall = std::max(out.max_shortfall, r.shortfall);
+      out.max_knee_angle_rad = std::max(out.max_knee_angle_rad, r.knee_angle_rad);
+    }
   return out;
 }
 

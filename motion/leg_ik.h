@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "motion/contacts.h"
+#include "motion/motion.h"
 #include "motion/skeleton.h"
 
 namespace cadence::motion {
@@ -93,5 +94,28 @@ double root_lift_for_reach(const std::vector<Eigen::Vector3d>& hips, const std::
 // first ease_frames frames and falling over its last ease_frames with the C1 smoothstep (the ramps
 // shortened to half the contact when it is shorter than 2 * ease_frames), 0 outside. ease_frames >= 0.
 std::vector<double> contact_weights(const std::vector<ContactInterval>& contacts, int frame_count, int ease_frames);
+
+struct PinOptions {
+  LegIkOptions ik;
+  double ease_s = 0.1;             // IK weight ramps over this much of each contact's start and end, >= 0
+  double lift_smoothing_s = 0.2;   // the root lift is widened and averaged over +- this, s, >= 0
+};
+
+struct PinResult {
+  Motion motion;
+  std::vector<double> root_lift;   // per frame: root displacement along up, file units (> 0 raises)
+  double max_shortfall = 0.0;      // largest distance a pinned ankle stayed from its goal, file units
+  double max_knee_angle_rad = 0.0; // the straightest interior knee angle of a pinned leg (pi = straight)
+};
+
+// Holds each foot of `feet` fixed on the ground during its contacts (frame intervals of `motion`): the
+// ankle's ground-plane position is the contact's mean (weighted by contact_weights), its height the
+// animation's, so a heel that rises still rises; the IK weight eases in and out over ease_s at each end.
+// Where a planted foot would need a leg longer than the leg (the softening start of leg_reach), the
+// root moves along `up` by root_lift_for_reach, widened (the largest need within +-lift_smoothing_s)
+// and then averaged over the same window, so it moves smoothly and is low enough. The root needs a
+// position channel along `up` to be lifted (without one the lift is 0 and the shortfall is reported).
+// Throws ParameterError for bad options or a foot whose leg fails check_leg.
+PinResult pin_feet(const Motion& motion, const std::vector<FootContacts>& feet, Axis up, const PinOptions& options = {});
 
 }  // namespace cadence::motion

@@ -265,3 +265,58 @@ TEST_CASE("contact weights ease in and out over a contact's ends", "[motion][ik]
   CHECK(contact_weights({{0, 9}}, 10, 0) == std::vector<double>(10, 1.0));
   CHECK_THROWS_WITH(contact_weights({}, 10, -1), Catch::Contains("ease_frames"));
 }
+
+TEST_CASE("pin_feet holds a sliding planted foot within 1 cm and lowers the root when needed", "[motion][ik]") {
+  // Both legs slightly bent; the root slides forward by `slide` m over frames 20-40 while both feet
+  // are in contact all through frames 0-59, as a blend that drags the body would make them slide.
+  constexpr int kFrames = 60;
+  const auto sliding_clip = [](double slide) {
+    Motion m = bent_biped(kFrames);
+    for (int f = 0; f < kFrames; ++f) {
+      for (int leg : {5, 6, 7}) m.channels.row(f).segment(3 * leg + 3, 3) = m.channels.row(f).segment(3 * (leg - 4) + 3, 3);
+      const double u = std::clamp((f - 20) / 20.0, 0.0, 1.0);
+      m.channels(f, 2) = slide * u * u * (3.0 - 2.0 * u);  // root Zposition
+    }
+    return m;
+  };
+  for (double slide : {0.10, 0.60}) {
+    CAPTURE(slide);
+    const Motion m = sliding_clip(slide);
+    const std::vector<LegChain> legs = find_legs(m.skeleton);
+    std::vector<FootContacts> feet;
+    for (const LegChain& leg : legs) feet.push_back({leg, {{0, kFrames - 1}}});
+    PinOptions options;
+    const PinResult pinned = pin_feet(m, feet, Axis::Y, options);
+    const PointMatrix before = forward_kinematics(m), after = forward_kinematics(pinned.motion);
+    const int ease = static_cast<int>(std::lround(options.ease_s * 30.0));
+    for (const LegChain& leg : legs) {
+      // Before: the ankle slides with the root; after: it stays put (in the ground plane) once pinned.
+      CHECK((point_of(before, 40, leg.ankle) - point_of(before, 20, leg.ankle)).norm() == Approx(slide).epsilon(1e-6));
+      Eigen::Vector3d lo = point_of(after, ease, leg.ankle), hi = lo;
+      for (int f = ease; f < kFrames - ease; ++f) {
+        lo = lo.cwiseMin(point_of(after, f, leg.ankle));
+        hi = hi.cwiseMax(point_of(after, f, leg.ankle));
+      }
+      CHECK(std::hypot(hi.x() - lo.x(), hi.z() - lo.z()) < 0.01);
+    }
+    CHECK(pinned.max_knee_angle_rad < std::numbers::pi);
+    const double deepest = *std::min_element(pinned.root_lift.begin(), pinned.root_lift.end());
+    if (slide > 0.3) {
+      // 30 cm from the mean stance either way is past the bent legs' reach: the root came down.
+      CHECK(deepest < -0.01);
+      CHECK(pinned.max_shortfall < 0.01);
+    } else {
+      CHECK(deepest == 0.0);
+      CHECK(pinned.max_shortfall < 1e-6);
+    }
+    // The root lift is smooth: no step larger than 1 cm per frame.
+    for (int f = 1; f < kFrames; ++f)
+      CHECK(std::abs(pinned.root_lift[static_cast<std::size_t>(f)] - pinned.root_lift[static_cast<std::size_t>(f - 1)]) < 0.01);
+  }
+  SECTION("no contacts leave the clip as it was") {
+    const Motion m = sliding_clip(0.1);
+    std::vector<FootContacts> feet;
+    for (const LegChain& leg : find_legs(m.skeleton)) feet.push_back({leg, {}});
+    CHECK(pin_feet(m, feet, Axis::Y).motion.channels == m.channels);
+  }
+}
