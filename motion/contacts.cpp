@@ -41,7 +41,7 @@ struct PointState {
   std::vector<char> enter, stay;
 };
 
-PointState point_state(const PointMatrix& points, int point, int up, double planted, double frame_time_s,
+PointState point_state(const PointMatrix& points, int point, int up, const std::vector<double>& planted, double frame_time_s,
                        int half_baseline, double metres_per_unit, const ContactOptions& options) {
   const int frames = static_cast<int>(points.rows());
   PointState out;
@@ -53,10 +53,21 @@ PointState point_state(const PointMatrix& points, int point, int up, double plan
     const Eigen::Vector3d d = points.block<1, 3>(b, 3 * point).transpose() - points.block<1, 3>(a, 3 * point).transpose();
     // [units] * [m/unit] / ([frames] * [s/frame]) = [m/s]
     const double speed_m_s = d.norm() * metres_per_unit / frames_to_seconds(b - a, frame_time_s);
-    const double height_m = (points(f, 3 * point + up) - planted) * metres_per_unit;
+    const double height_m = (points(f, 3 * point + up) - planted[static_cast<std::size_t>(f)]) * metres_per_unit;
     const auto s = static_cast<std::size_t>(f);
     out.enter[s] = height_m < options.enter_height_m && speed_m_s < options.enter_speed_m_s;
     out.stay[s] = height_m < options.exit_height_m && speed_m_s < options.exit_speed_m_s;
+  }
+  return out;
+}
+
+// Per frame the lowest of values within +-half frames, capped at `cap`.
+std::vector<double> local_floor(const std::vector<double>& values, int half, double cap) {
+  const int n = static_cast<int>(values.size());
+  std::vector<double> out(values.size());
+  for (int f = 0; f < n; ++f) {
+    const auto first = values.begin() + std::max(0, f - half), last = values.begin() + std::min(n, f + half + 1);
+    out[static_cast<std::size_t>(f)] = std::min(*std::min_element(first, last), cap);
   }
   return out;
 }
@@ -146,6 +157,8 @@ void validate(const ContactOptions& o) {
   check_option(o.floor_percentile >= 0.0 && o.floor_percentile <= 100.0, "floor_percentile", o.floor_percentile,
                "in [0, 100]");
   check_option(o.max_planted_height_m > 0.0, "max_planted_height_m", o.max_planted_height_m, "> 0");
+  check_option(o.floor_window_s >= 0.0, "floor_window_s", o.floor_window_s, ">= 0");
+  check_option(o.max_floor_drift_m >= 0.0, "max_floor_drift_m", o.max_floor_drift_m, ">= 0");
   check_option(o.min_contact_s >= 0.0, "min_contact_s", o.min_contact_s, ">= 0");
   check_option(o.max_gap_s >= 0.0, "max_gap_s", o.max_gap_s, ">= 0");
 }
@@ -191,15 +204,18 @@ ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, con
   const double cap = out.ground_height + options.max_planted_height_m / metres_per_unit;
   // [s] / [s/frame] = [frames]
   const int half_baseline = std::max(1, static_cast<int>(std::lround(seconds_to_frames(0.5 * options.speed_baseline_s, frame_time_s))));
-  const int max_gap = static_cast<int>(std::floor(seconds_to_frames(options.max_gap_s, frame_time_s) + 1e-9));
-  const int min_frames = static_cast<int>(std::ceil(seconds_to_frames(options.min_contact_s, frame_time_s) - 1e-9));
+  // Frame times as written ("0.033333") are not exact: durations within 1 % of a whole frame count round to it.
+  const int max_gap = static_cast<int>(std::floor(seconds_to_frames(options.max_gap_s, frame_time_s) + 0.01));
+  const int min_frames = static_cast<int>(std::ceil(seconds_to_frames(options.min_contact_s, frame_time_s) - 0.01));
+  const int floor_half = static_cast<int>(std::lround(seconds_to_frames(options.floor_window_s, frame_time_s)));
 
   for (const LegChain& leg : legs) {
     std::vector<PointState> states;
     for (int p : {leg.ankle, leg.toe_point}) {
       std::vector<double> heights(frames);
       for (std::size_t f = 0; f < frames; ++f) heights[f] = points(static_cast<Eigen::Index>(f), 3 * p + axis);
-      const double planted = std::min(percentile(heights, options.floor_percentile), cap);
+      const double floor = std::min(percentile(heights, options.floor_percentile), cap);
+      const std::vector<double> planted = local_floor(heights, floor_half, floor + options.max_floor_drift_m / metres_per_unit);
       states.push_back(point_state(points, p, axis, planted, frame_time_s, half_baseline, metres_per_unit, options));
     }
     std::vector<char> mask(frames, 0);

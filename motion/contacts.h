@@ -10,10 +10,11 @@
 // Le Callennec & Boulic 2006, "Robust kinematic constraint detection for motion data", SCA; and the
 // height/velocity foot labels of Holden, Saito & Komura 2016, "A deep learning framework for
 // character motion synthesis and editing", SIGGRAPH, section 4): a foot point (ankle, toe) is down
-// when it is near its planted height and slow. The planted height of a point is its floor_percentile-th
-// percentile height over the clip, capped at max_planted_height_m above the clip's ground (the same
-// percentile of the lowest foot point per frame), so a leg held up all through the clip stays in the
-// air. A foot enters contact when one of its points is below enter_height_m above its planted height
+// when it is near its planted height and slow. The planted height of a point is local, as mocap floors
+// drift by centimetres over a take: its lowest height within +-floor_window_s, but never more than
+// max_floor_drift_m above its floor, the point's floor_percentile-th percentile height over the clip,
+// itself capped at max_planted_height_m above the clip's ground (the same percentile of the lowest foot
+// point per frame); so a leg held up, however long, stays in the air. A foot enters contact when one of its points is below enter_height_m above its planted height
 // and slower than enter_speed_m_s, and stays in contact while one point is below exit_height_m and
 // slower than exit_speed_m_s (hysteresis: no flicker at the thresholds). Gaps of at most max_gap_s
 // inside a contact are closed, then contacts shorter than min_contact_s are dropped. Speeds are 3-D,
@@ -65,8 +66,10 @@ struct ContactOptions {
   double enter_speed_m_s = 0.30;     // ... and slower than this, > 0
   double exit_speed_m_s = 0.50;      // stay while slower than this, >= enter_speed_m_s
   double speed_baseline_s = 1.0 / 30.0;  // central-difference baseline of the speed, s, >= 0
-  double floor_percentile = 5.0;     // percentile of a point's heights taken as its planted height, [0, 100]
-  double max_planted_height_m = 0.15;  // planted heights are capped at the ground + this, > 0
+  double floor_percentile = 5.0;     // percentile of a point's heights taken as its floor, [0, 100]
+  double max_planted_height_m = 0.15;  // a point's floor is capped at the ground + this, > 0
+  double floor_window_s = 1.0;       // the planted height is the lowest within +- this, s, >= 0
+  double max_floor_drift_m = 0.10;   // ... but at most the point's floor + this, >= 0
   double min_contact_s = 0.10;       // shorter contacts are dropped, >= 0
   double max_gap_s = 0.05;           // shorter breaks inside a contact are closed, >= 0
 };

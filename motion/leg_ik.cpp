@@ -283,27 +283,59 @@ double root_lift_for_reach(const std::vector<Eigen::Vector3d>& hips, const std::
 std::vector<double> contact_weights(const std::vector<ContactInterval>& contacts, int frame_count, int ease_frames) {
   if (ease_frames < 0) throw ParameterError("contact weights: ease_frames=" + std::to_string(ease_frames) + " must be >= 0");
   std::vector<double> out(static_cast<std::size_t>(std::max(0, frame_count)), 0.0);
+  const auto smoothstep = [](double t) { return t * t * (3.0 - 2.0 * t); };
+  const auto raise = [&](int f, double w) {
+    if (f >= 0 && f < frame_count) out[static_cast<std::size_t>(f)] = std::max(out[static_cast<std::size_t>(f)], w);
+  };
   for (const ContactInterval& c : contacts) {
-    const int ramp = std::min(ease_frames, c.frame_count() / 2);
-    for (int f = std::max(0, c.first_frame); f <= c.last_frame && f < frame_count; ++f) {
-      // Frames counted from the nearer end of the contact, 1 at the end frame itself.
-      const double u = static_cast<double>(std::min(f - c.first_frame, c.last_frame - f) + 1) / (ramp + 1);
-      const double t = std::min(u, 1.0);
-      out[static_cast<std::size_t>(f)] = t * t * (3.0 - 2.0 * t);
-    }
+    const int ramp_in = std::min(ease_frames, c.frame_count() / 2);
+    // Frame k of a ramp of n frames (k = 1 nearest the outside) weighs smoothstep(k / (n + 1)).
+    for (int f = c.first_frame; f <= c.last_frame; ++f)
+      raise(f, smoothstep(std::min(1.0, static_cast<double>(f - c.first_frame + 1) / (ramp_in + 1))));
+    for (int k = 1; k <= ease_frames; ++k)
+      raise(c.last_frame + k, smoothstep(static_cast<double>(ease_frames + 1 - k) / (ease_frames + 1)));
   }
   return out;
 }
 
-PinResult pin_feet(const Motion& motion, const std::vector<FootContacts>& feet, Axis up, const PinOptions& options) {
+FootGoals contact_goals(const FootContacts& foot, const PointMatrix& natural_path, const PointMatrix& output_path,
+                        int ease_frames) {
+  const int frames = static_cast<int>(output_path.rows());
+  if (natural_path.rows() != output_path.rows() || natural_path.cols() != output_path.cols())
+    throw ParameterError("contact goals: the natural path (" + std::to_string(natural_path.rows()) + " x " +
+                         std::to_string(natural_path.cols()) + ") and the output path (" + std::to_string(frames) +
+                         " x " + std::to_string(output_path.cols()) + ") differ in size");
+  const int p = foot.leg.ankle;
+  if (p < 0 || 3 * p + 2 >= output_path.cols())
+    throw ParameterError("contact goals: ankle point " + std::to_string(p) + " of leg " + foot.leg.name +
+                         " is outside the path matrices");
+  FootGoals out;
+  out.leg = foot.leg;
+  out.weight = contact_weights(foot.contacts, frames, ease_frames);
+  out.ankle.assign(static_cast<std::size_t>(frames), Eigen::Vector3d::Zero());
+  for (const ContactInterval& c : foot.contacts) {
+    const int first = std::max(0, c.first_frame), last = std::min(c.last_frame + ease_frames, frames - 1);
+    if (first > last) continue;
+    const Eigen::Vector3d anchor = output_path.block<1, 3>(first, 3 * p).transpose();
+    const Eigen::Vector3d origin = natural_path.block<1, 3>(first, 3 * p).transpose();
+    for (int f = first; f <= last; ++f)
+      out.ankle[static_cast<std::size_t>(f)] = anchor + (natural_path.block<1, 3>(f, 3 * p).transpose() - origin);
+  }
+  return out;
+}
+
+PinResult pin_feet(const Motion& motion, const std::vector<FootGoals>& feet, Axis up, const PinOptions& options) {
   validate(options.ik);
-  if (!(options.ease_s >= 0.0))
-    throw ParameterError("pin feet: ease_s=" + std::to_string(options.ease_s) + " must be >= 0");
   if (!(options.lift_smoothing_s >= 0.0))
     throw ParameterError("pin feet: lift_smoothing_s=" + std::to_string(options.lift_smoothing_s) + " must be >= 0");
   const Skeleton& skeleton = motion.skeleton;
-  for (const FootContacts& foot : feet) check_leg(skeleton, foot.leg);
   const int frames = motion.frame_count();
+  for (const FootGoals& foot : feet) {
+    check_leg(skeleton, foot.leg);
+    if (static_cast<int>(foot.weight.size()) != frames || static_cast<int>(foot.ankle.size()) != frames)
+      throw ParameterError("pin feet: goals of leg " + foot.leg.name + " cover " + std::to_string(foot.weight.size()) +
+                           " frames, the motion has " + std::to_string(frames));
+  }
   const int axis = static_cast<int>(up);
   PinResult out;
   out.motion = motion;
@@ -312,61 +344,34 @@ PinResult pin_feet(const Motion& motion, const std::vector<FootContacts>& feet, 
 
   const PointMatrix points = forward_kinematics(motion);
   const auto point = [&](int f, int p) { return Eigen::Vector3d(points.block<1, 3>(f, 3 * p).transpose()); };
-  // [s] / [s/frame] = [frames]
-  const int ease = static_cast<int>(std::lround(seconds_to_frames(options.ease_s, motion.frame_time_s)));
-  const int half = static_cast<int>(std::lround(seconds_to_frames(options.lift_smoothing_s, motion.frame_time_s)));
-
-  // Per foot and frame: the IK weight and the goal (the contact's mean ground position, the animated height).
-  std::vector<std::vector<double>> weights;
-  std::vector<std::vector<Eigen::Vector3d>> goals;
-  for (const FootContacts& foot : feet) {
-    std::vector<double> w = contact_weights(foot.contacts, frames, ease);
-    std::vector<Eigen::Vector3d> goal(static_cast<std::size_t>(frames), Eigen::Vector3d::Zero());
-    for (const ContactInterval& c : foot.contacts) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      double total = 0.0;
-      for (int f = std::max(0, c.first_frame); f <= std::min(c.last_frame, frames - 1); ++f) {
-        sum += w[static_cast<std::size_t>(f)] * point(f, foot.leg.ankle);
-        total += w[static_cast<std::size_t>(f)];
-      }
-      if (!(total > 0.0)) continue;
-      const Eigen::Vector3d mean = sum / total;
-      for (int f = std::max(0, c.first_frame); f <= std::min(c.last_frame, frames - 1); ++f) {
-        Eigen::Vector3d g = mean;
-        g[axis] = point(f, foot.leg.ankle)[axis];
-        goal[static_cast<std::size_t>(f)] = g;
-      }
-    }
-    weights.push_back(std::move(w));
-    goals.push_back(std::move(goal));
-  }
-
   const int lift_column = position_columns(skeleton, 0)[static_cast<std::size_t>(axis)];
   if (lift_column >= 0) {
     std::vector<double> need(static_cast<std::size_t>(frames), 0.0);
     for (int f = 0; f < frames; ++f) {
       std::vector<Eigen::Vector3d> hips, targets;
       std::vector<double> reach;
-      for (std::size_t i = 0; i < feet.size(); ++i) {
-        const double w = weights[i][static_cast<std::size_t>(f)];
+      for (const FootGoals& foot : feet) {
+        const double w = std::min(foot.weight[static_cast<std::size_t>(f)], 1.0);
         if (!(w > 0.0)) continue;
-        const LegChain& leg = feet[i].leg;
+        const LegChain& leg = foot.leg;
         const Eigen::Vector3d hip = point(f, leg.hip), knee = point(f, leg.knee), ankle = point(f, leg.ankle);
         hips.push_back(hip);
-        targets.push_back(ankle + w * (goals[i][static_cast<std::size_t>(f)] - ankle));
+        targets.push_back(ankle + w * (foot.ankle[static_cast<std::size_t>(f)] - ankle));
         reach.push_back(leg_reach((knee - hip).norm(), (ankle - knee).norm(), (ankle - hip).norm(), options.ik).start);
       }
       need[static_cast<std::size_t>(f)] = root_lift_for_reach(hips, targets, reach, up);
     }
+    // [s] / [s/frame] = [frames]
+    const int half = static_cast<int>(std::lround(seconds_to_frames(options.lift_smoothing_s, motion.frame_time_s)));
     out.root_lift = widen_and_average(need, half);
     for (int f = 0; f < frames; ++f) out.motion.channels(f, lift_column) += out.root_lift[static_cast<std::size_t>(f)];
   }
 
   for (int f = 0; f < frames; ++f)
-    for (std::size_t i = 0; i < feet.size(); ++i) {
-      const double w = weights[i][static_cast<std::size_t>(f)];
+    for (const FootGoals& foot : feet) {
+      const double w = foot.weight[static_cast<std::size_t>(f)];
       if (!(w > 0.0)) continue;
-      const LegIkResult r = apply_leg_ik(skeleton, feet[i].leg, goals[i][static_cast<std::size_t>(f)], w, options.ik,
+      const LegIkResult r = apply_leg_ik(skeleton, foot.leg, foot.ankle[static_cast<std::size_t>(f)], w, options.ik,
                                          out.motion.channels.row(f).data());
       out.max_shortfall = std::max(out.max_shortfall, r.shortfall);
       out.max_knee_angle_rad = std::max(out.max_knee_angle_rad, r.knee_angle_rad);

@@ -90,14 +90,35 @@ LegIkResult apply_leg_ik(const Skeleton& skeleton, const LegChain& leg, const Ei
 double root_lift_for_reach(const std::vector<Eigen::Vector3d>& hips, const std::vector<Eigen::Vector3d>& targets,
                            const std::vector<double>& reach, Axis up);
 
-// Per frame IK weight of a foot's contacts (frame_count values): 1 inside a contact, rising over its
-// first ease_frames frames and falling over its last ease_frames with the C1 smoothstep (the ramps
-// shortened to half the contact when it is shorter than 2 * ease_frames), 0 outside. ease_frames >= 0.
+// Per frame IK weight of a foot's contacts (frame_count values): rising with the C1 smoothstep over a
+// contact's first ease_frames frames (at most half the contact), 1 from there through its last frame,
+// then falling over the ease_frames after it (the foot is lifting: whatever its goal still differs
+// from the animation is given back in the air, not as a slide on the ground), 0 elsewhere; where the
+// ramps of neighbouring contacts overlap, the larger weight. ease_frames >= 0.
 std::vector<double> contact_weights(const std::vector<ContactInterval>& contacts, int frame_count, int ease_frames);
+
+// Where a foot's ankle should be: per frame a world goal (file units) and an IK weight in [0, 1]
+// (0: the animation's ankle; 1: the goal, as far as the leg reaches).
+struct FootGoals {
+  LegChain leg;
+  std::vector<double> weight;            // one per frame of the motion
+  std::vector<Eigen::Vector3d> ankle;    // one per frame; read where weight > 0
+};
+
+// Goals that keep a foot planted during its contacts while the output around it was edited (blended,
+// aligned, root moved): in each contact the goal starts where output_path has the ankle at the
+// contact's first frame and then moves as natural_path's ankle moves (its displacement since that
+// frame), through the contact and the ease_frames after it: the played material's own in-contact
+// motion (a heel roll) is kept, the slide an edit added is removed. The weight is
+// contact_weights(contacts, frames, ease_frames). Both matrices are frames x
+// 3 * points as forward_kinematics returns them (or any matrices with the leg's ankle point at the
+// same index), of equal size; natural_path == output_path gives goals on the output's own path (a
+// no-op). Throws ParameterError for matrices of different sizes or without the ankle point.
+FootGoals contact_goals(const FootContacts& foot, const PointMatrix& natural_path, const PointMatrix& output_path,
+                        int ease_frames);
 
 struct PinOptions {
   LegIkOptions ik;
-  double ease_s = 0.1;             // IK weight ramps over this much of each contact's start and end, >= 0
   double lift_smoothing_s = 0.2;   // the root lift is widened and averaged over +- this, s, >= 0
 };
 
@@ -108,14 +129,12 @@ struct PinResult {
   double max_knee_angle_rad = 0.0; // the straightest interior knee angle of a pinned leg (pi = straight)
 };
 
-// Holds each foot of `feet` fixed on the ground during its contacts (frame intervals of `motion`): the
-// ankle's ground-plane position is the contact's mean (weighted by contact_weights), its height the
-// animation's, so a heel that rises still rises; the IK weight eases in and out over ease_s at each end.
-// Where a planted foot would need a leg longer than the leg (the softening start of leg_reach), the
-// root moves along `up` by root_lift_for_reach, widened (the largest need within +-lift_smoothing_s)
-// and then averaged over the same window, so it moves smoothly and is low enough. The root needs a
-// position channel along `up` to be lifted (without one the lift is 0 and the shortfall is reported).
-// Throws ParameterError for bad options or a foot whose leg fails check_leg.
-PinResult pin_feet(const Motion& motion, const std::vector<FootContacts>& feet, Axis up, const PinOptions& options = {});
+// Moves each foot's ankle to its goals (apply_leg_ik per frame with the goal's weight). Where a goal
+// would need a leg longer than the leg (farther than the softening start of leg_reach), the root first
+// moves along `up` by root_lift_for_reach, widened (the largest need within +-lift_smoothing_s) and then
+// averaged over the same window, so it moves smoothly and always far enough. The root needs a position
+// channel along `up` to be lifted (without one the lift is 0 and the shortfall is reported). Throws
+// ParameterError for bad options, a leg failing check_leg or goals of the wrong length.
+PinResult pin_feet(const Motion& motion, const std::vector<FootGoals>& feet, Axis up, const PinOptions& options = {});
 
 }  // namespace cadence::motion

@@ -11,6 +11,7 @@ add_executable(tests_motion
   test_contacts.cpp
   test_leg_ik.cpp
   test_foot_skating.cpp
+  test_feet_shared.cpp
 )
 target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main cadence_warnings)
 catch_discover_tests(tests_motion)

@@ -248,27 +248,34 @@ TEST_CASE("a foot that cannot reach reports the root lift that lets it", "[motio
   }
 }
 
-TEST_CASE("contact weights ease in and out over a contact's ends", "[motion][ik]") {
+TEST_CASE("contact weights ease in over a contact's first frames and out after its last", "[motion][ik]") {
   const std::vector<double> w = contact_weights({{10, 29}, {40, 42}}, 50, 4);
   REQUIRE(w.size() == 50);
   CHECK(w[9] == 0.0);
-  CHECK(w[30] == 0.0);
   CHECK(w[10] > 0.0);
   CHECK(w[10] < 0.2);
   for (int f = 10; f < 14; ++f) CHECK(w[static_cast<std::size_t>(f + 1)] > w[static_cast<std::size_t>(f)]);
-  for (int f = 14; f <= 25; ++f) CHECK(w[static_cast<std::size_t>(f)] == 1.0);
-  for (int k = 0; k < 10; ++k) CHECK(w[static_cast<std::size_t>(10 + k)] == Approx(w[static_cast<std::size_t>(29 - k)]));
-  // A 3-frame contact ramps over one frame each side and peaks in the middle.
-  CHECK(w[41] == 1.0);
+  for (int f = 14; f <= 29; ++f) CHECK(w[static_cast<std::size_t>(f)] == 1.0);
+  // Out over the 4 frames after the contact, mirroring the way in.
+  for (int k = 0; k < 4; ++k) CHECK(w[static_cast<std::size_t>(30 + k)] == Approx(w[static_cast<std::size_t>(13 - k)]));
+  CHECK(w[34] == 0.0);
+  // A 3-frame contact ramps in over one frame.
   CHECK(w[40] == Approx(0.5));
-  CHECK(w[42] == Approx(0.5));
+  CHECK(w[41] == 1.0);
+  CHECK(w[42] == 1.0);
+  CHECK(w[43] > 0.5);
   CHECK(contact_weights({{0, 9}}, 10, 0) == std::vector<double>(10, 1.0));
+  // Overlapping ramps keep the larger weight; ramps stop at the clip's end.
+  const std::vector<double> near = contact_weights({{0, 9}, {12, 20}}, 22, 4);
+  CHECK(near[10] > near[12]);
+  CHECK(near[12] > 0.0);
   CHECK_THROWS_WITH(contact_weights({}, 10, -1), Catch::Contains("ease_frames"));
 }
 
 TEST_CASE("pin_feet holds a sliding planted foot within 1 cm and lowers the root when needed", "[motion][ik]") {
   // Both legs slightly bent; the root slides forward by `slide` m over frames 20-40 while both feet
-  // are in contact all through frames 0-59, as a blend that drags the body would make them slide.
+  // are planted all through frames 0-59, as a blend that drags the body would make them slide. The
+  // natural path: the feet do not move (the clip before the slide).
   constexpr int kFrames = 60;
   const auto sliding_clip = [](double slide) {
     Motion m = bent_biped(kFrames);
@@ -279,44 +286,54 @@ TEST_CASE("pin_feet holds a sliding planted foot within 1 cm and lowers the root
     }
     return m;
   };
+  constexpr int kEase = 3;
   for (double slide : {0.10, 0.60}) {
     CAPTURE(slide);
     const Motion m = sliding_clip(slide);
+    const PointMatrix before = forward_kinematics(m);
     const std::vector<LegChain> legs = find_legs(m.skeleton);
-    std::vector<FootContacts> feet;
-    for (const LegChain& leg : legs) feet.push_back({leg, {{0, kFrames - 1}}});
-    PinOptions options;
-    const PinResult pinned = pin_feet(m, feet, Axis::Y, options);
-    const PointMatrix before = forward_kinematics(m), after = forward_kinematics(pinned.motion);
-    const int ease = static_cast<int>(std::lround(options.ease_s * 30.0));
+    PointMatrix held = before;
+    for (int f = 0; f < kFrames; ++f) held.row(f) = before.row(0);
+    std::vector<FootGoals> goals;
+    for (const LegChain& leg : legs) goals.push_back(contact_goals({leg, {{0, kFrames - 1}}}, held, before, kEase));
+    const PinResult pinned = pin_feet(m, goals, Axis::Y);
+    const PointMatrix after = forward_kinematics(pinned.motion);
     for (const LegChain& leg : legs) {
-      // Before: the ankle slides with the root; after: it stays put (in the ground plane) once pinned.
+      // Before: the ankle slides with the root; after: it stays at its goal once fully weighted.
       CHECK((point_of(before, 40, leg.ankle) - point_of(before, 20, leg.ankle)).norm() == Approx(slide).epsilon(1e-6));
-      Eigen::Vector3d lo = point_of(after, ease, leg.ankle), hi = lo;
-      for (int f = ease; f < kFrames - ease; ++f) {
-        lo = lo.cwiseMin(point_of(after, f, leg.ankle));
-        hi = hi.cwiseMax(point_of(after, f, leg.ankle));
-      }
-      CHECK(std::hypot(hi.x() - lo.x(), hi.z() - lo.z()) < 0.01);
+      for (int f = kEase; f < kFrames; ++f) CHECK((point_of(after, f, leg.ankle) - point_of(held, f, leg.ankle)).norm() < 0.01);
     }
     CHECK(pinned.max_knee_angle_rad < std::numbers::pi);
     const double deepest = *std::min_element(pinned.root_lift.begin(), pinned.root_lift.end());
     if (slide > 0.3) {
-      // 30 cm from the mean stance either way is past the bent legs' reach: the root came down.
+      // 60 cm from the goal is past the bent legs' reach: the root came down.
       CHECK(deepest < -0.01);
       CHECK(pinned.max_shortfall < 0.01);
     } else {
       CHECK(deepest == 0.0);
       CHECK(pinned.max_shortfall < 1e-6);
     }
-    // The root lift is smooth: no step larger than 1 cm per frame.
+    // The root lift is smooth: per frame it moves less than half as fast as the slide at its fastest
+    // (smoothstep over 20 frames: 1.5 * slide / 20 per frame).
     for (int f = 1; f < kFrames; ++f)
-      CHECK(std::abs(pinned.root_lift[static_cast<std::size_t>(f)] - pinned.root_lift[static_cast<std::size_t>(f - 1)]) < 0.01);
+      CHECK(std::abs(pinned.root_lift[static_cast<std::size_t>(f)] - pinned.root_lift[static_cast<std::size_t>(f - 1)]) <
+            0.5 * 1.5 * slide / 20.0);
   }
-  SECTION("no contacts leave the clip as it was") {
+  SECTION("goals on the clip's own path leave it as it was") {
     const Motion m = sliding_clip(0.1);
-    std::vector<FootContacts> feet;
-    for (const LegChain& leg : find_legs(m.skeleton)) feet.push_back({leg, {}});
-    CHECK(pin_feet(m, feet, Axis::Y).motion.channels == m.channels);
+    const PointMatrix own = forward_kinematics(m);
+    std::vector<FootGoals> goals;
+    for (const LegChain& leg : find_legs(m.skeleton)) goals.push_back(contact_goals({leg, {{5, 50}}}, own, own, kEase));
+    const PinResult same = pin_feet(m, goals, Axis::Y);
+    CHECK((same.motion.channels - m.channels).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK(*std::min_element(same.root_lift.begin(), same.root_lift.end()) == 0.0);
+  }
+  SECTION("goals must cover the motion") {
+    const Motion m = sliding_clip(0.1);
+    const PointMatrix first10 = forward_kinematics(m).topRows(10);
+    FootGoals short_goals = contact_goals({find_legs(m.skeleton)[0], {}}, first10, first10, 0);
+    CHECK_THROWS_WITH(pin_feet(m, {short_goals}, Axis::Y), Catch::Contains("cover 10 frames"));
+    CHECK_THROWS_WITH(contact_goals({find_legs(m.skeleton)[0], {}}, first10, forward_kinematics(m), 0),
+                      Catch::Contains("differ in size"));
   }
 }
