@@ -57,30 +57,6 @@ WorldFrame world_frame(const Skeleton& skeleton, const double* row, int joint) {
   return world;
 }
 
-double wrap_near(double angle, double reference) {
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
-}
-
-// The Euler angles of `rotation` nearest `reference`: of the two Tait-Bryan solutions (a, b, c) and
-// (a + pi, pi - b, c + pi), each angle unwrapped to within pi of the reference, the closer one.
-Eigen::Vector3d nearest_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& reference) {
-  const Eigen::Vector3d a = matrix_to_euler(order, rotation);
-  const Eigen::Vector3d b(a[0] + std::numbers::pi, std::numbers::pi - a[1], a[2] + std::numbers::pi);
-  Eigen::Vector3d best = a;
-  double best_distance = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& candidate : {a, b}) {
-    Eigen::Vector3d wrapped;
-    for (int k = 0; k < 3; ++k) wrapped[k] = wrap_near(candidate[k], reference[k]);
-    const double distance = (wrapped - reference).squaredNorm();
-    if (distance < best_distance) {
-      best_distance = distance;
-      best = wrapped;
-    }
-  }
-  return best;
-}
-
 void write_rotation(const Skeleton& skeleton, int joint, const Eigen::Matrix3d& local_rotation, double* row) {
   const EulerOrder order = joint_euler_order(skeleton, joint);
   const Eigen::Vector3d angles = nearest_euler(order, local_rotation, joint_angles(skeleton, row, joint));

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 namespace cadence::motion {
 
@@ -50,6 +52,29 @@ Eigen::Vector3d matrix_to_euler(const EulerOrder& order, const Eigen::Matrix3d& 
 
 Eigen::Vector3d quaternion_to_euler(const EulerOrder& order, const Eigen::Quaterniond& rotation) {
   return matrix_to_euler(order, rotation.normalized().toRotationMatrix());
+}
+
+double wrap_angle_near(double angle, double reference) {
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
+}
+
+Eigen::Vector3d nearest_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& reference) {
+  const Eigen::Vector3d a = matrix_to_euler(order, rotation);
+  // R_i(a) R_j(b) R_k(c) = R_i(a + pi) R_j(pi - b) R_k(c + pi) for any Tait-Bryan order.
+  const Eigen::Vector3d b(a[0] + std::numbers::pi, std::numbers::pi - a[1], a[2] + std::numbers::pi);
+  Eigen::Vector3d best = a;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& candidate : {a, b}) {
+    Eigen::Vector3d wrapped;
+    for (int k = 0; k < 3; ++k) wrapped[k] = wrap_angle_near(candidate[k], reference[k]);
+    const double distance = (wrapped - reference).squaredNorm();
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = wrapped;
+    }
+  }
+  return best;
 }
 
 EulerOrder joint_euler_order(const Skeleton& skeleton, int joint) {

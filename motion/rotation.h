@@ -22,6 +22,14 @@ Eigen::Quaterniond euler_to_quaternion(const EulerOrder& order, const Eigen::Vec
 Eigen::Vector3d matrix_to_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation);
 Eigen::Vector3d quaternion_to_euler(const EulerOrder& order, const Eigen::Quaterniond& rotation);
 
+// `angle` plus the multiple of 2 pi that brings it nearest `reference` (radians).
+double wrap_angle_near(double angle, double reference);
+
+// The Euler angles of `rotation` nearest `reference` (file order, radians): of the two Tait-Bryan
+// solutions (a, b, c) and (a + pi, pi - b, c + pi), each angle wrapped near the reference, the one
+// closer to it. Keeps channels continuous when a rotation is written back frame by frame.
+Eigen::Vector3d nearest_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& reference);
+
 // The rotation order of joint j (identity order {2,1,0} with zero angles if it has no rotation
 // channels); rotation_columns gives the frame-row columns of its three rotation channels (-1 if absent).
 EulerOrder joint_euler_order(const Skeleton& skeleton, int joint);

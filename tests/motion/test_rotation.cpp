@@ -89,3 +89,18 @@ TEST_CASE("joint orders and columns come from the channel list", "[motion][rotat
   CHECK(joint_euler_order(s, 3) == EulerOrder{2, 1, 0});
   CHECK(rotation_columns(s, 3) == std::array<int, 3>{-1, -1, -1});
 }
+
+TEST_CASE("nearest_euler picks the solution and the wrap nearest the reference", "[motion][rotation]") {
+  const EulerOrder order = {2, 0, 1};  // ZXY
+  const Eigen::Vector3d angles(0.3, 0.2, -0.4);
+  const Eigen::Matrix3d r = euler_to_matrix(order, angles);
+  // Near the angles themselves, and near the same angles shifted by whole turns.
+  CHECK((nearest_euler(order, r, angles) - angles).norm() < 1e-12);
+  const Eigen::Vector3d turned = angles + Eigen::Vector3d(2 * std::numbers::pi, -2 * std::numbers::pi, 4 * std::numbers::pi);
+  CHECK((nearest_euler(order, r, turned) - turned).norm() < 1e-12);
+  // Near the other Tait-Bryan branch (a + pi, pi - b, c + pi), which is the same rotation.
+  const Eigen::Vector3d other(angles[0] + std::numbers::pi, std::numbers::pi - angles[1], angles[2] + std::numbers::pi);
+  CHECK((euler_to_matrix(order, other) - r).norm() < 1e-12);
+  CHECK((nearest_euler(order, r, other + Eigen::Vector3d::Constant(0.05)) - other).norm() < 1e-12);
+  CHECK(wrap_angle_near(0.1, 6.0) == Approx(0.1 + 2 * std::numbers::pi));
+}
