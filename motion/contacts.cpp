@@ -5,7 +5,7 @@
 #include <numeric>
 #include <string>
 
-#include "core/beat_metrics.h"
+#include "core/numerics.h"
 #include "core/error.h"
 #include "core/units.h"
 
