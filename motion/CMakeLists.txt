@@ -8,6 +8,9 @@ add_library(cadence_motion
   annotation.cpp
   joint_names.cpp
   retarget.cpp
+  contacts.cpp
+  leg_ik.cpp
+  foot_skating.cpp
 )
 add_library(cadence::motion ALIAS cadence_motion)
 target_include_directories(cadence_motion PUBLIC
@@ -37,4 +40,4 @@ install(TARGETS cadence_motion EXPORT cadenceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 cadence_public_headers(cadence_motion motion conventions.h skeleton.h motion.h bvh.h rotation.h fk.h motion_beats.h
-                       annotation.h joint_names.h retarget.h)
+                       annotation.h joint_names.h retarget.h contacts.h leg_ik.h foot_skating.h)

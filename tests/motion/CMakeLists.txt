@@ -9,6 +9,10 @@ add_executable(tests_motion
   test_annotation.cpp
   test_beats_shared.cpp
   test_retarget.cpp
+  test_contacts.cpp
+  test_leg_ik.cpp
+  test_foot_skating.cpp
+  test_feet_shared.cpp
 )
 target_link_libraries(tests_motion PRIVATE cadence::motion cadence_catch_main nlohmann_json::nlohmann_json cadence_warnings)
 catch_discover_tests(tests_motion)
