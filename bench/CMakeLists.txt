@@ -29,7 +29,7 @@ add_executable(bench_dance bench_dance.cpp)
 target_compile_definitions(bench_dance PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_dance PRIVATE cadence::sync cadence::audio cadence::motion cadence_warnings)
 
-# The annotate benchmark database (issue 16): ~2000 small clips made from the shared 22-joint clips,
+# The annotate benchmark database: ~2000 small clips made from the shared 22-joint clips,
 # written outside the repository (research-only data, never committed).
 add_executable(make_bench_db make_bench_db.cpp)
 target_compile_definitions(make_bench_db PRIVATE CADENCE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -69,7 +69,7 @@ cadence_cli_test(annotate_merge_needs_output 2 "error: annotate: --merge needs -
 add_test(NAME cli.annotate_shards_merge
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cadence> -DDIR=${PROJECT_SOURCE_DIR}/examples/db
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/shards_merge -P ${CMAKE_CURRENT_SOURCE_DIR}/shards_merge.cmake)
-# retarget (issue 13): a clip onto another rig; bad rigs and maps exit 1 naming the file and line.
+# retarget: a clip onto another rig; bad rigs and maps exit 1 naming the file and line.
 cadence_cli_test(retarget_examples 0 "02_01\\.bvh -> [^\n]*retarget_02_01\\.bvh: 343 frames on the 31-joint rig.*families: +cgspeed/mixamo/motionbuilder -> cmu-asf-bone-ends"
   retarget ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --to ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
   -o ${CMAKE_CURRENT_BINARY_DIR}/retarget_02_01.bvh)
