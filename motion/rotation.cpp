@@ -60,7 +60,10 @@ double wrap_angle_near(double angle, double reference) {
 }
 
 Eigen::Vector3d nearest_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& reference) {
-  const Eigen::Vector3d a = matrix_to_euler(order, rotation);
+  return nearest_equivalent_euler(matrix_to_euler(order, rotation), reference);
+}
+
+Eigen::Vector3d nearest_equivalent_euler(const Eigen::Vector3d& a, const Eigen::Vector3d& reference) {
   // R_i(a) R_j(b) R_k(c) = R_i(a + pi) R_j(pi - b) R_k(c + pi) for any Tait-Bryan order.
   const Eigen::Vector3d b(a[0] + std::numbers::pi, std::numbers::pi - a[1], a[2] + std::numbers::pi);
   Eigen::Vector3d best = a;

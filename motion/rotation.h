@@ -25,9 +25,12 @@ Eigen::Vector3d quaternion_to_euler(const EulerOrder& order, const Eigen::Quater
 // `angle` plus the multiple of 2 pi that brings it nearest `reference` (radians).
 double wrap_angle_near(double angle, double reference);
 
-// The Euler angles of `rotation` nearest `reference` (file order, radians): of the two Tait-Bryan
-// solutions (a, b, c) and (a + pi, pi - b, c + pi), each angle wrapped near the reference, the one
-// closer to it. Keeps channels continuous when a rotation is written back frame by frame.
+// Of the two Tait-Bryan solutions (a, b, c) and (a + pi, pi - b, c + pi) that give the rotation of
+// `angles`, each angle wrapped near `reference`, the one closer to it (file order, radians). Keeps
+// channels continuous when a rotation is written back frame by frame.
+Eigen::Vector3d nearest_equivalent_euler(const Eigen::Vector3d& angles, const Eigen::Vector3d& reference);
+
+// The Euler angles of `rotation` nearest `reference`: nearest_equivalent_euler of matrix_to_euler.
 Eigen::Vector3d nearest_euler(const EulerOrder& order, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& reference);
 
 // The rotation order of joint j (identity order {2,1,0} with zero angles if it has no rotation

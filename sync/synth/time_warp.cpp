@@ -180,11 +180,6 @@ Eigen::Vector3d joint_angles(const JointTable& t, const double* row) {
   return a;
 }
 
-double wrap_near(double angle, double reference) {
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
-}
-
 }  // namespace
 
 PoseTrack sample_poses(const motion::Motion& motion, const std::vector<double>& source_times_s) {
@@ -222,22 +217,7 @@ PoseTrack sample_poses(const motion::Motion& motion, const std::vector<double>& 
 
 Eigen::Vector3d continuous_euler(const motion::EulerOrder& order, const Eigen::Quaterniond& rotation,
                                  const Eigen::Vector3d& previous) {
-  const Eigen::Vector3d first = motion::quaternion_to_euler(order, rotation);
-  // R_i(a) R_j(b) R_k(c) = R_i(a + pi) R_j(pi - b) R_k(c + pi) for any Tait-Bryan order.
-  const Eigen::Vector3d second(first[0] + std::numbers::pi, std::numbers::pi - first[1],
-                               first[2] + std::numbers::pi);
-  Eigen::Vector3d best;
-  double best_distance = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& candidate : {first, second}) {
-    Eigen::Vector3d wrapped;
-    for (int k = 0; k < 3; ++k) wrapped[k] = wrap_near(candidate[k], previous[k]);
-    const double distance = (wrapped - previous).squaredNorm();
-    if (distance < best_distance) {
-      best_distance = distance;
-      best = wrapped;
-    }
-  }
-  return best;
+  return motion::nearest_equivalent_euler(motion::quaternion_to_euler(order, rotation), previous);
 }
 
 motion::Motion poses_to_motion(const motion::Skeleton& skeleton, const PoseTrack& track, double frame_time_s) {
@@ -259,7 +239,7 @@ motion::Motion poses_to_motion(const motion::Skeleton& skeleton, const PoseTrack
                                                : continuous_euler(t.order, q, previous);
       if (f > 0 && !full)
         for (int k = 0; k < 3; ++k)
-          if (t.columns[static_cast<std::size_t>(k)] >= 0) angles[k] = wrap_near(angles[k], previous[k]);
+          if (t.columns[static_cast<std::size_t>(k)] >= 0) angles[k] = motion::wrap_angle_near(angles[k], previous[k]);
       for (int k = 0; k < 3; ++k)
         if (t.columns[static_cast<std::size_t>(k)] >= 0) out.channels(f, t.columns[static_cast<std::size_t>(k)]) = angles[k];
       previous = angles;
