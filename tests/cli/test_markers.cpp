@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -55,12 +54,21 @@ std::vector<std::string> split(const std::string& line, char sep) {
 // fields, the first two are decimal seconds (no exponent, no sign), start <= end, the label is not
 // empty; no line starts with '\' (the optional frequency lines we do not write); the text ends with a
 // newline. Returns the (start, end, label) triples.
+// True when `field` is decimal seconds with exactly six fraction digits: [0-9]+ '.' [0-9]{6}.
+// (Written by hand: std::regex trips GCC 12's -Wmaybe-uninitialized inside libstdc++ under ASan.)
+bool is_six_decimal_seconds(const std::string& field) {
+  const std::size_t dot = field.find('.');
+  if (dot == std::string::npos || dot == 0 || field.size() - dot - 1 != 6) return false;
+  for (std::size_t i = 0; i < field.size(); ++i)
+    if (i != dot && (field[i] < '0' || field[i] > '9')) return false;
+  return true;
+}
+
 struct Label {
   double start_s, end_s;
   std::string text;
 };
 std::vector<Label> parse_audacity_labels(const std::string& text) {
-  static const std::regex seconds(R"(^[0-9]+\.[0-9]{6}$)");
   REQUIRE((text.empty() || text.back() == '\n'));
   std::vector<Label> labels;
   for (const std::string& line : lines_of(text)) {
@@ -70,8 +78,8 @@ std::vector<Label> parse_audacity_labels(const std::string& text) {
     REQUIRE(line.find('\r') == std::string::npos);
     const std::vector<std::string> f = split(line, '\t');
     REQUIRE(f.size() == 3);
-    REQUIRE(std::regex_match(f[0], seconds));
-    REQUIRE(std::regex_match(f[1], seconds));
+    REQUIRE(is_six_decimal_seconds(f[0]));
+    REQUIRE(is_six_decimal_seconds(f[1]));
     REQUIRE(!f[2].empty());
     Label l{std::stod(f[0]), std::stod(f[1]), f[2]};
     REQUIRE(l.start_s <= l.end_s);
