@@ -33,6 +33,10 @@ constexpr double kFilledMidpoints = 0.5;
 constexpr double kLevelPeriodicity = 0.25;
 constexpr double kLevelOnShare = 0.75;
 constexpr double kRelativeMidpoints = 0.35;
+// Onset start (beats.h): a beat moves back to the first frame of its onset's rise whose flux is at least
+// this fraction of the onset's peak, by at most kOnsetStartMaxS; chosen on the tuning half of audio-dev2.
+constexpr double kOnsetStartFraction = 0.5;
+constexpr double kOnsetStartMaxS = 0.08;
 // Flux at a beat (in OnsetEnvelope::flux_scale units) below which its confidence is scaled down: a note
 // onset raises the log10 level of several bands by ~0.5 or more each, while the leakage and rounding
 // flicker of a steady tone sums to a few tenths over all bands.
@@ -197,6 +201,11 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
 
 namespace {
 
+// The beat DP at one metrical level (the body of track_beats with a given tempo), beats at the onsets' peaks.
+BeatTrack track_level(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options);
+// Moves every beat (and downbeat) to the start of its onset's rise (beats.h, "Onset start").
+void move_to_onset_starts(BeatTrack& track, const OnsetEnvelope& envelope);
+
 TempoEstimate scaled(const TempoEstimate& tempo, double ratio) {
   TempoEstimate out = tempo;
   out.tempo_bpm *= ratio;
@@ -250,7 +259,7 @@ BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, 
   for (double r : ratios) {
     const double bpm = track.tempo.tempo_bpm * r;
     if (bpm < options.tempo.min_bpm || bpm > options.tempo.max_bpm) continue;
-    BeatTrack candidate = track_beats(envelope, scaled(track.tempo, r), options);
+    BeatTrack candidate = track_level(envelope, scaled(track.tempo, r), options);
     const LevelEvidence e = level_evidence(envelope, candidate.beat_times_s);
     const bool ok = e.periodicity >= kLevelPeriodicity && e.on >= kLevelOnShare * current.on &&
                     (!empty || e.mid_ratio() >= kRelativeMidpoints);
@@ -283,16 +292,26 @@ BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, cons
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
   validate(options);
+  validate_envelope(envelope);
   const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
-  const BeatTrack track = track_beats(envelope, tempo, options);
+  BeatTrack track = track_level(envelope, tempo, options);
   const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
-  if (!options.metrical_check || hinted) return track;
-  return lift_tatum(envelope, relative_level(envelope, track, options), options);
+  if (options.metrical_check && !hinted) track = lift_tatum(envelope, relative_level(envelope, track, options), options);
+  if (options.onset_start) move_to_onset_starts(track, envelope);
+  return track;
 }
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {
   validate(options);
   validate_envelope(envelope);
+  BeatTrack track = track_level(envelope, tempo, options);
+  if (options.onset_start) move_to_onset_starts(track, envelope);
+  return track;
+}
+
+namespace {
+
+BeatTrack track_level(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options) {
   BeatTrack track;
   track.tempo = tempo;
   const double fps = envelope.frames_per_s;
@@ -363,6 +382,39 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   finish_track(track, envelope, options);
   return track;
 }
+
+// The start of the onset at beat_s: from the largest flux within +-20 ms, back over the frames whose flux
+// is at least kOnsetStartFraction of it (at most kOnsetStartMaxS). A beat whose rise spans at most one
+// frame before its DP frame (a drum hit) stays where it is.
+double onset_start_s(const std::vector<double>& values, double fps, double beat_s) {
+  const long n = static_cast<long>(values.size());
+  const long frame = std::lround(beat_s * fps);
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  const long max_back = std::lround(kOnsetStartMaxS * fps);
+  long peak = std::clamp(frame, 0L, n - 1);
+  for (long j = std::max(0L, frame - reach); j <= frame + reach && j < n; ++j)
+    if (values[static_cast<std::size_t>(j)] > values[static_cast<std::size_t>(peak)]) peak = j;
+  const double level = kOnsetStartFraction * values[static_cast<std::size_t>(peak)];
+  long start = peak;
+  while (start > 0 && peak - (start - 1) <= max_back && values[static_cast<std::size_t>(start - 1)] >= level) --start;
+  return start < frame - 1 ? static_cast<double>(start) / fps : beat_s;
+}
+
+void move_to_onset_starts(BeatTrack& track, const OnsetEnvelope& envelope) {
+  if (envelope.values.empty() || track.beat_times_s.empty()) return;
+  std::size_t next_downbeat = 0;
+  double previous = -std::numeric_limits<double>::infinity();
+  for (double& t : track.beat_times_s) {
+    const bool downbeat = next_downbeat < track.downbeat_times_s.size() && track.downbeat_times_s[next_downbeat] == t;
+    // Never past the previous beat: beats stay strictly ascending.
+    t = std::max(onset_start_s(envelope.values, envelope.frames_per_s, t), std::nextafter(previous, t));
+    if (downbeat) track.downbeat_times_s[next_downbeat++] = t;
+    previous = t;
+  }
+  track.tempo_bpm = tempo_from_beats(track.beat_times_s);
+}
+
+}  // namespace
 
 std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
                                      const std::vector<double>& beat_times_s) {

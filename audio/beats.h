@@ -29,6 +29,13 @@
 // twice that at 2): the level is then the beat of a triple meter (Klapuri et al.'s measure level).
 // Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
 //
+// Onset start (last, after the level is chosen): each beat moves back to the start of its onset's rise, the
+// first frame whose raw onset strength is at least half the onset's peak (within 80 ms). A drum hit rises
+// within a frame and stays on its peak; a bowed or swelling note, whose flux is spread over its slow attack,
+// gets its beat where the note begins rather than part-way up the attack, which is where a listener (and the
+// score) puts it. Departure from Ellis 2007, whose beats sit on the envelope's maxima. Confidence, strength
+// and the level decisions are measured at the peaks.
+//
 // Downbeats: the meter (3 or 4 beats per bar) and bar phase that maximize the summed relative contrast, on
 // bar starts versus the other beats, of two cues: bass-band onset strength (OnsetEnvelope::low_values,
 // else values) and harmonic change between consecutive beats (OnsetEnvelope::tonal_levels, if present);
@@ -49,6 +56,7 @@ struct BeatOptions {
   double silence_threshold = 0.1;         // see above; in (0, 1)
   bool downbeats = true;                  // estimate bar starts
   bool metrical_check = true;             // halve a tatum-level track (see above)
+  bool onset_start = true;                // report beats at the start of their onsets' rise (see above)
   double min_downbeat_confidence = 0.1;   // relative contrast needed to report downbeats, >= 0
 };
 

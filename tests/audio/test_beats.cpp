@@ -133,3 +133,57 @@ TEST_CASE("a precomputed envelope is accepted and bad options are rejected", "[a
   o.silence_threshold = 1.5;
   REQUIRE_THROWS_WITH(track_beats(env, o), Catch::Contains("silence_threshold=1.5"));
 }
+
+namespace {
+
+// The onset envelope of swelling notes, one per beat: the flux of a slow attack is spread over the attack
+// (here 80 ms, rising from 0.6 to 1 of its peak), nothing between the notes but a faint floor.
+OnsetEnvelope swelling_notes(const std::vector<double>& beats_s, double duration_s) {
+  constexpr double fps = 100.0;
+  OnsetEnvelope env;
+  env.frames_per_s = fps;
+  env.values.assign(static_cast<std::size_t>(duration_s * fps), 0.05);
+  for (double b : beats_s)
+    for (long j = 0; j < 8; ++j) {
+      const auto f = static_cast<std::size_t>(std::lround(b * fps) + j);
+      if (f < env.values.size()) env.values[f] = 3.0 * (0.6 + 0.4 * static_cast<double>(j) / 7.0);
+    }
+  return env;
+}
+
+double mean_offset_s(const std::vector<double>& truth, const std::vector<double>& beats) {
+  double sum = 0.0;
+  int n = 0;
+  for (double d : cadence::nearest_offsets_s(cadence::trim_beats(truth, 5.0), cadence::trim_beats(beats, 5.0)))
+    if (std::abs(d) <= 0.1) {
+      sum += d;
+      ++n;
+    }
+  return n > 0 ? sum / n : 1.0;
+}
+
+}  // namespace
+
+TEST_CASE("onset start: slow-attack notes get their beats where the notes begin, drum hits stay on their peaks",
+          "[audio][beats][onset_start]") {
+  const auto truth = cadence::test::beat_grid(0.5, 29.5, {100.0});
+  const OnsetEnvelope notes = swelling_notes(truth, 30.0);
+  // The level is not what is tested here: notes with nothing between them look like a tatum.
+  BeatOptions starts;
+  starts.metrical_check = false;
+  BeatOptions peaks = starts;
+  peaks.onset_start = false;
+  const auto at_start = track_beats(notes, starts);
+  const auto at_peak = track_beats(notes, peaks);
+  REQUIRE(at_start.tempo_bpm == Approx(100.0).epsilon(0.04));
+  // The start of the swell, not part-way up it.
+  CHECK(std::abs(mean_offset_s(truth, at_start.beat_times_s)) < 0.02);
+  CHECK(std::abs(mean_offset_s(truth, at_start.beat_times_s)) + 0.01 < std::abs(mean_offset_s(truth, at_peak.beat_times_s)));
+
+  const auto drums_env = onset_strength(cadence::test::drum_pattern(truth, 30.0, kRate), kRate);
+  const auto drums = track_beats(drums_env);
+  const auto drums_peaks = track_beats(drums_env, peaks);
+  REQUIRE(drums.beat_times_s.size() == drums_peaks.beat_times_s.size());
+  for (std::size_t i = 0; i < drums.beat_times_s.size(); ++i)
+    CHECK(drums.beat_times_s[i] == Approx(drums_peaks.beat_times_s[i]).margin(0.0101));
+}
