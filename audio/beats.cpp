@@ -394,6 +394,7 @@ double onset_start_s(const std::vector<double>& values, double fps, double beat_
   long peak = std::clamp(frame, 0L, n - 1);
   for (long j = std::max(0L, frame - reach); j <= frame + reach && j < n; ++j)
     if (values[static_cast<std::size_t>(j)] > values[static_cast<std::size_t>(peak)]) peak = j;
+  if (!(values[static_cast<std::size_t>(peak)] > 0.0)) return beat_s;  // no onset here: nothing to move to
   const double level = kOnsetStartFraction * values[static_cast<std::size_t>(peak)];
   long start = peak;
   while (start > 0 && peak - (start - 1) <= max_back && values[static_cast<std::size_t>(start - 1)] >= level) --start;
