@@ -10,9 +10,9 @@ cadence_library(eval eval eval/metrics.cpp eval/alignment.cpp eval/variety.cpp)
 target_link_libraries(cadence_eval PUBLIC cadence::motion PRIVATE nlohmann_json::nlohmann_json)
 cadence_public_headers(cadence_eval sync/eval eval/metrics.h eval/alignment.h eval/variety.h)
 
-# Private headers (beside their .cpp, not installed): synth/render.h, synth/blend.h.
+# Private headers (beside their .cpp, not installed): synth/render.h, synth/blend.h, synth/foot_ik.h.
 cadence_library(synth synth synth/rig.cpp synth/time_warp.cpp synth/blend.cpp synth/segments.cpp synth/plan.cpp
-                synth/render.cpp synth/dance.cpp)
+                synth/render.cpp synth/foot_ik.cpp synth/dance.cpp)
 target_link_libraries(cadence_synth PUBLIC cadence::motion PRIVATE cadence::eval)
 cadence_public_headers(cadence_synth sync/synth synth/rig.h synth/segments.h synth/time_warp.h synth/plan.h
                        synth/dance.h)

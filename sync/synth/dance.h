@@ -64,6 +64,8 @@ struct DanceOptions {
   bool pin_feet = true;
   double contact_height_fraction = 0.04;  // a foot is planted below floor + this * body height ...
   double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
+  bool foot_ik = true;                  // hold feet in contact in the played material with leg IK (foot_ik.h)
+  double foot_ik_ease_s = 0.1;          // the IK weight's ramps at each contact's ends, s, >= 0
   double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
   int max_replans = 40;                 // re-plans allowed to meet it, >= 0
 };

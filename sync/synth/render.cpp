@@ -11,6 +11,7 @@
 #include "motion/fk.h"
 #include "motion/skeleton.h"
 #include "sync/synth/blend.h"
+#include "sync/synth/foot_ik.h"
 
 namespace cadence::sync {
 
@@ -137,16 +138,22 @@ Eigen::Vector3d root_position_of(const motion::Skeleton& skeleton, const PoseTra
 
 }  // namespace
 
-namespace {
+std::vector<FrameMix> frame_mixes(const std::vector<RenderedSegment>& segments, const RenderGrid& grid) {
+  const std::size_t count = segments.size();
+  std::vector<FrameMix> out(static_cast<std::size_t>(grid.frames));
+  std::size_t i = 0;
+  for (int f = 0; f < grid.frames; ++f) {
+    const double t = frames_to_seconds(f, grid.dt);
+    while (i + 1 < count && t >= segments[i].end_s) ++i;
+    FrameMix m{i, i, 0.0};
+    // Blend partner: the previous segment, during the window after the junction.
+    if (i > 0 && t < segments[i].start_s + grid.window[i]) m = {i - 1, i, blend_weight((t - segments[i].start_s) / grid.window[i])};
+    out[static_cast<std::size_t>(f)] = m;
+  }
+  return out;
+}
 
-// What the stages of render_dance share: the output's frame grid and ground frame, and per segment the
-// blend window of the junction at its start (0 for the first segment and past the last).
-struct RenderGrid {
-  double dt = 0.0;
-  int frames = 0;
-  GroundFrame ground;
-  std::vector<double> window;  // segments + 1 values
-};
+namespace {
 
 // Each segment sampled over its span, the outgoing one on through the next junction's window, then
 // aligned on the ground onto the segment before at their junction. tracks[i] starts at first_frame[i].
@@ -189,9 +196,7 @@ void sample_segments(const ClipDatabase& database, const DancePlan& plan, const 
 // after their junction (slerp per joint, quaternion signs tracked through the window).
 PoseTrack mix_segments(const motion::Skeleton& skeleton, const std::vector<RenderedSegment>& segments,
                        const RenderGrid& grid, const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame) {
-  const double dt = grid.dt;
   const int frames = grid.frames;
-  const std::vector<double>& window = grid.window;
   const std::size_t count = segments.size();
   PoseTrack out;
   out.positions.resize(frames, skeleton.channel_count());
@@ -199,17 +204,9 @@ PoseTrack mix_segments(const motion::Skeleton& skeleton, const std::vector<Rende
   const int joints = skeleton.joint_count();
   std::vector<Eigen::Quaterniond> previous_a(static_cast<std::size_t>(joints)), previous_b(static_cast<std::size_t>(joints));
   std::pair<std::size_t, std::size_t> window_pair = {count, count};
-  std::size_t i = 0;
+  const std::vector<FrameMix> mixes = frame_mixes(segments, grid);
   for (int f = 0; f < frames; ++f) {
-    const double t = frames_to_seconds(f, dt);
-    while (i + 1 < count && t >= segments[i].end_s) ++i;
-    // Blend partner: the previous segment, during the window after the junction.
-    std::size_t a = i, b = i;
-    double w = 0.0;
-    if (i > 0 && t < segments[i].start_s + window[i]) {
-      a = i - 1;
-      w = blend_weight((t - segments[i].start_s) / window[i]);
-    }
+    const auto [a, b, w] = mixes[static_cast<std::size_t>(f)];
     const int fa = f - first_frame[a], fb = f - first_frame[b];
     if (a == b || w <= 0.0 || w >= 1.0) {
       const std::size_t s = w >= 1.0 ? b : a;
@@ -303,7 +300,9 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   std::vector<int> first_frame;
   sample_segments(database, plan, segments, grid, tracks, first_frame);
   const PoseTrack out = mix_segments(database.skeleton, segments, grid, tracks, first_frame);
-  return pin_feet_at_junctions(poses_to_motion(database.skeleton, out, grid.dt), database, plan, segments, grid, options);
+  motion::Motion result =
+      pin_feet_at_junctions(poses_to_motion(database.skeleton, out, grid.dt), database, plan, segments, grid, options);
+  return hold_feet_in_contact(std::move(result), database, plan, segments, grid, tracks, first_frame, options);
 }
 
 }  // namespace cadence::sync

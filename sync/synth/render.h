@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "motion/motion.h"
+#include "sync/synth/blend.h"
 #include "sync/synth/dance.h"
 #include "sync/synth/plan.h"
 
@@ -28,6 +29,25 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
 // Throws ParameterError for bad options.
 std::vector<double> junction_blend_windows_s(const DancePlan& plan, const std::vector<RenderedSegment>& segments,
                                              const MusicBeats& music, const DanceOptions& options);
+
+// What the stages of render_dance share: the output's frame grid and ground frame, and per segment the
+// blend window of the junction at its start (0 for the first segment and past the last).
+struct RenderGrid {
+  double dt = 0.0;
+  int frames = 0;
+  GroundFrame ground;
+  std::vector<double> window;  // segments + 1 values
+};
+
+// What output frame f mixes: segment b, with weight w, over segment a (a == b, w == 0: b alone). During
+// the window after the junction at segment i's start, a = i - 1 and b = i; elsewhere both are the
+// segment whose span holds the frame.
+struct FrameMix {
+  std::size_t a = 0;
+  std::size_t b = 0;
+  double w = 0.0;
+};
+std::vector<FrameMix> frame_mixes(const std::vector<RenderedSegment>& segments, const RenderGrid& grid);
 
 // Output frame time and frame count covering [0, music end]: ceil(duration / dt) + 1 frames.
 double output_frame_time_s(const ClipDatabase& database, const DanceOptions& options);

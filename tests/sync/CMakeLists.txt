@@ -6,6 +6,7 @@ add_executable(tests_sync
   synth/test_plan.cpp
   synth/test_dance.cpp
   synth/test_dance_data.cpp
+  synth/test_foot_ik.cpp
   eval/test_metrics.cpp
   eval/test_variety.cpp
   eval/test_retarget_feet.cpp

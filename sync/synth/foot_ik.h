@@ -1,0 +1,43 @@
+// The renderer's last stage: feet in contact in the played material held in world space with leg IK
+// through every blend and time warp. Private to cadence_synth and its tests; not installed.
+//
+// A foot is in contact at an output frame when it is in contact (motion::detect_contacts on the source
+// clip, the frame the segment plays rounded to the clip's nearest frame) in every segment the frame
+// mixes with a weight > 0. During each such run of frames the ankle's goal starts where the output has
+// it at the run's first frame and then moves as the played material moves it: by the mix's weighted
+// per-frame displacement of the contributing segments' own (aligned, time-warped) ankles. So a foot
+// standing still in the material stands still in the dance, the material's own in-contact motion (a
+// heel roll, a pivot) is kept, and only the slide the mix and the junction alignment add is removed.
+// The goals are met by motion::pin_feet: two-bone IK of hip, knee and ankle (knee direction from the
+// animation, no hyper-extension, the ankle's world orientation kept), the weight eased in over the
+// run's first foot_ik_ease_s and out over the same time after it (motion::contact_weights), and the
+// root moved along up where a goal lies beyond the leg's reach. Rigs without two legs that pass
+// motion::check_leg are returned unchanged. Figures: docs/feet.md.
+#pragma once
+
+#include <vector>
+
+#include "motion/leg_ik.h"
+#include "motion/motion.h"
+#include "sync/synth/dance.h"
+#include "sync/synth/plan.h"
+#include "sync/synth/render.h"
+#include "sync/synth/time_warp.h"
+
+namespace cadence::sync {
+
+// The contact goals of the dance's feet (one FootGoals per leg, frames of `dance`), as above. tracks[i]
+// are segment i's aligned poses from output frame first_frame[i] on. Empty when the rig has no two
+// usable legs. Throws ParameterError for foot_ik_ease_s < 0.
+std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database,
+                                                const DancePlan& plan, const std::vector<RenderedSegment>& segments,
+                                                const RenderGrid& grid, const std::vector<PoseTrack>& tracks,
+                                                const std::vector<int>& first_frame, const DanceOptions& options);
+
+// `dance` with its feet held (pin_feet on dance_foot_goals) when options.foot_ik; else `dance` itself.
+motion::Motion hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
+                                    const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
+                                    const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
+                                    const DanceOptions& options);
+
+}  // namespace cadence::sync

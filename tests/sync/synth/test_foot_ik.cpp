@@ -1,0 +1,175 @@
+// The renderer's leg-IK stage (sync/synth/foot_ik.h, DanceOptions::foot_ik): a foot planted in every
+// clip stays planted through the dance's blends and time warps, a foot that cannot reach moves the root,
+// and the knee bends smoothly on its own side.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "motion/fk.h"
+#include "motion/synthetic_legs.h"
+#include "sync/synth/dance.h"
+#include "sync/synthetic.h"
+
+using namespace cadence;
+using namespace cadence::sync;
+
+namespace {
+
+constexpr int kRoot = 0, kLeftHip = 1, kLeftKnee = 2, kLeftAnkle = 3, kRightHip = 5;
+constexpr double kFps = 60.0;
+
+Eigen::Matrix3d about(double angle_rad, const Eigen::Vector3d& axis) {
+  return Eigen::AngleAxisd(angle_rad, axis).toRotationMatrix();
+}
+
+// The biped (tests/motion/synthetic_legs.h) standing on its slightly bent left leg, whose foot never
+// moves and stays flat, while the right leg swings forward and back once per two beats (beats at
+// phase + k * period). `stance_rad` abducts the left hip, so the planted foot stands at another place
+// under the body in each clip: aligning the clips' roots at a junction and mixing their poses then
+// slides it unless something holds it. `root_raise` lifts the whole body (the planted foot with it).
+ClipInput stance_clip(const std::string& name, double period, double duration, double phase, double stance_rad,
+                      double root_raise = 0.0) {
+  constexpr double kBend = 0.12;  // thigh forward, shin back: the knee points forward (+Z)
+  ClipInput in;
+  in.name = name;
+  in.motion = test::still_clip(test::biped(), static_cast<int>(std::lround(duration * kFps)) + 1, 1.0 / kFps);
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), z = Eigen::Vector3d::UnitZ();
+  for (int f = 0; f < in.motion.frame_count(); ++f) {
+    const double t = f / kFps;
+    in.motion.channels(f, 1) = root_raise;  // root Yposition
+    test::set_rotation(in.motion, f, kLeftHip, about(stance_rad, z) * about(-kBend, x));
+    test::set_rotation(in.motion, f, kLeftKnee, about(2.0 * kBend, x));
+    test::set_rotation(in.motion, f, kLeftAnkle, about(-kBend, x) * about(-stance_rad, z));
+    const double swing = 0.5 * std::cos(std::numbers::pi * (t - phase) / period);
+    test::set_rotation(in.motion, f, kRightHip, about(swing, x));
+  }
+  in.beat_times_s = test::swing_beats(period, duration, phase);
+  return in;
+}
+
+MusicBeats steady_music(double period_s, int beats) {
+  MusicBeats music;
+  for (int i = 0; i < beats; ++i) {
+    music.beat_times_s.push_back(0.4 + period_s * i);
+    music.strength.push_back(i % 4 == 0 ? 1.0 : 0.5);
+  }
+  music.duration_s = music.beat_times_s.back() + 0.5;
+  return music;
+}
+
+// The largest distance the left ankle travels from where it is in the first frame, m.
+double left_ankle_travel(const motion::Motion& m) {
+  const motion::PointMatrix p = motion::forward_kinematics(m);
+  double worst = 0.0;
+  for (int f = 0; f < m.frame_count(); ++f)
+    worst = std::max(worst, (test::point_of(p, f, kLeftAnkle) - test::point_of(p, 0, kLeftAnkle)).norm());
+  return worst;
+}
+
+std::set<int> clips_played(const DanceResult& r) {
+  std::set<int> out;
+  for (const PlanSegment& s : r.plan.segments) out.insert(s.clip);
+  return out;
+}
+
+bool same_plan(const DanceResult& a, const DanceResult& b) {
+  if (a.plan.segments.size() != b.plan.segments.size()) return false;
+  for (std::size_t i = 0; i < a.plan.segments.size(); ++i) {
+    const PlanSegment &x = a.plan.segments[i], &y = b.plan.segments[i];
+    if (x.clip != y.clip || x.music_beats != y.music_beats || x.source_beats != y.source_beats) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("with foot IK a foot planted in every clip stays within 1 cm through the blends", "[sync][dance][foot_ik]") {
+  std::vector<ClipInput> inputs;
+  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
+  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12));
+  inputs.push_back(stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12));
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.pin_feet = false;  // the junctions' root shift off: what the IK does by itself
+  options.foot_ik = false;
+  const DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = true;
+  const DanceResult with = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.pin_feet = true;
+  const DanceResult both = synthesize_dance(select_usable_clips(inputs), music, options);
+  REQUIRE(clips_played(with).size() > 1);
+  REQUIRE(same_plan(with, without));
+  const double slide = left_ankle_travel(without.motion), held = left_ankle_travel(with.motion);
+  INFO("left ankle travel without IK " << slide << " m, with IK " << held << " m, with IK and the root shift "
+                                       << left_ankle_travel(both.motion) << " m");
+  CHECK(slide > 0.02);  // the blends do slide it
+  CHECK(held < 0.01);
+  CHECK(left_ankle_travel(both.motion) < 0.01);
+
+  SECTION("the knee bends continuously, forward, never past straight") {
+    const motion::PointMatrix p = motion::forward_kinematics(with.motion);
+    double previous = 0.0, largest_step = 0.0, straightest = 0.0, least_forward = 1.0;
+    for (int f = 0; f < with.motion.frame_count(); ++f) {
+      const Eigen::Vector3d hip = test::point_of(p, f, kLeftHip), knee = test::point_of(p, f, kLeftKnee),
+                            ankle = test::point_of(p, f, kLeftAnkle);
+      const double angle = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
+      // The knee's offset from the hip-ankle line, along the character's forward (+Z: no clip turns).
+      const Eigen::Vector3d line = (ankle - hip).normalized();
+      const Eigen::Vector3d offset = (knee - hip) - (knee - hip).dot(line) * line;
+      least_forward = std::min(least_forward, offset.z());
+      straightest = std::max(straightest, angle);
+      if (f > 0) largest_step = std::max(largest_step, std::abs(angle - previous));
+      previous = angle;
+    }
+    INFO("straightest knee " << straightest << " rad, largest change per frame " << largest_step
+                             << " rad, smallest forward offset " << least_forward << " m");
+    CHECK(straightest < std::numbers::pi - 0.02);
+    CHECK(largest_step < 0.02);  // 1.2 rad/s at 60 fps: no flip
+    CHECK(least_forward > 0.0);
+  }
+  SECTION("a negative ease is refused") {
+    options.foot_ik_ease_s = -1.0;
+    CHECK_THROWS_WITH(synthesize_dance(select_usable_clips(inputs), music, options), Catch::Contains("foot_ik_ease_s"));
+  }
+}
+
+TEST_CASE("with foot IK a planted foot that the leg cannot reach lowers the root", "[sync][dance][foot_ik]") {
+  // Clip a stands 6 cm higher than clip b (on a 6 cm higher floor). The left foot is in contact all
+  // through the dance, so it is held where the first segment, from clip b, has it: 6 cm below where
+  // a's nearly straight leg (knee at 166 degrees) reaches.
+  std::vector<ClipInput> inputs;
+  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0, 0.06));
+  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.0));
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.plan.transition_weight = 0.0;  // junctions between the two stances, however different
+  options.plan.variety = 1.0;
+  options.foot_ik = false;
+  const DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = true;
+  const DanceResult with = synthesize_dance(select_usable_clips(inputs), music, options);
+  REQUIRE(clips_played(with).size() == 2);
+  REQUIRE(same_plan(with, without));
+  REQUIRE(with.database.clips[static_cast<std::size_t>(with.plan.segments.front().clip)].name == "b.bvh");
+  double lowered = 0.0, raised = 0.0;
+  for (int f = 0; f < with.motion.frame_count(); ++f) {
+    lowered = std::max(lowered, without.motion.channels(f, 1) - with.motion.channels(f, 1));
+    raised = std::max(raised, with.motion.channels(f, 1) - without.motion.channels(f, 1));
+  }
+  INFO("root lowered by up to " << lowered << " m, raised by up to " << raised << " m; left ankle travel "
+                                << left_ankle_travel(with.motion) << " m, without IK " << left_ankle_travel(without.motion) << " m");
+  CHECK(left_ankle_travel(without.motion) > 0.05);
+  CHECK(lowered > 0.05);
+  CHECK(lowered < 0.07);
+  CHECK(raised < 1e-9);
+  CHECK(left_ankle_travel(with.motion) < 0.01);
+}
