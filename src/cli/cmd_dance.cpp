@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
+#include "motion/fk.h"
 #include "sync/eval/alignment.h"
 #include "sync/io/clip_database.h"
 #include "sync/io/plan_file.h"
@@ -45,6 +46,8 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--blend-window-beats", options.blend_window_beats,
                  "the blend window spans at least this many local motion-beat periods (0: --blend-window-s only)")
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
+  sub.add_flag("--no-foot-ik", options.no_foot_ik,
+               "do not hold feet in contact with leg IK through the blends and time warps");
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the rig whose usable clips hold the most motion beats)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
   sub.add_option("--blend", options.blend, "also write a ready Blender scene of the dance (as `cadence scene`)");
@@ -125,6 +128,7 @@ int run_dance(const DanceCliOptions& options) {
   if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
   dance.blend_window_s = options.blend_window_s;
   dance.blend_window_beats = options.blend_window_beats;
+  dance.foot_ik = !options.no_foot_ik;
   const sync::DanceResult result = sync::synthesize_dance(std::move(db), music, dance);
   for (const std::string& w : result.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -176,7 +180,9 @@ int run_dance(const DanceCliOptions& options) {
 
   std::cout << "music: " << music_path.string() << ", " << analysis.tempo_bpm << " BPM, " << music.beat_times_s.size()
             << " beats, " << analysis.duration_s << " s\n";
-  std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check);
+  std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check)
+            << sync::skating_summary(sync::measure_skating_figures(written, motion::guess_world_up_axis(written)),
+                                     sync::source_skating_figures(result));
   std::cout << "wrote " << output.string() << " and " << plan_path.string()
             << (options.report.empty() ? std::string() : " and " + options.report) << "\n";
   if (!options.blend.empty()) std::cout << "wrote " << options.blend << ": " << scene_summary << "\n";

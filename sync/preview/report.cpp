@@ -17,6 +17,8 @@
 #include "core/beat_metrics.h"
 #include "core/error.h"
 #include "core/units.h"
+#include "motion/contacts.h"
+#include "motion/foot_skating.h"
 #include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
@@ -219,6 +221,13 @@ json metrics_object(const ReportMetrics& m) {
                        {"p95_speed_units_per_s", number_or_null(f.p95_speed)},
                        {"mean_speed_body_heights_per_s", number_or_null(f.mean_speed_heights)},
                        {"sliding_share", number_or_null(f.sliding_share)}};
+  const auto skating_json = [](const SkatingFigures& k) {
+    return json{{"skating_ratio", number_or_null(k.ratio)},
+                {"skating_contact_frames", k.contact_frames},
+                {"pfc", number_or_null(k.pfc)}};
+  };
+  out["skating"] = skating_json(m.skating);
+  out["source_skating"] = m.has_plan ? skating_json(m.source_skating) : json(nullptr);
   return out;
 }
 
@@ -309,6 +318,22 @@ std::vector<Row> metric_rows(const ReportMetrics& m) {
                   "share of contact frames sliding faster than " + fixed(100.0 * fo.slide_speed_fraction, 0) +
                       " % of the body height per second; 95th percentile speed " + fixed(f.p95_speed, 2) + " u/s"});
   rows.push_back({"", "Contact share", percent(f.contact_share), "share of frames with the foot point in contact"});
+  const auto with_sources = [&](double value, double source, int digits) {
+    std::string text = std::isfinite(value) ? fixed(value, digits) : std::string("n/a");
+    if (m.has_plan) text += " (sources " + (std::isfinite(source) ? fixed(source, digits) : std::string("n/a")) + ")";
+    return text;
+  };
+  const std::string sources_note = m.has_plan ? "; sources: the used clips' own figures, weighted by the output time "
+                                                "each fills"
+                                              : "";
+  rows.push_back({"", "Skating ratio (Lodge)", with_sources(m.skating.ratio, m.source_skating.ratio, 3),
+                  "share of contact frames (ankle within 8 cm, toe within 5 cm of the first frame's toe height; " +
+                      fixed(m.skating.contact_frames, 0) +
+                      " frames) whose toe moves faster than 0.3 m/s along the ground, mean of the two feet (Li et al. "
+                      "2024); lengths in metres from the rig's leg length" + sources_note});
+  rows.push_back({"", "PFC (EDGE)", with_sources(m.skating.pfc, m.source_skating.pfc, 3),
+                  "physical foot contact score (Tseng et al. 2023): root acceleration times both feet's ground "
+                  "speeds, mean x 10^4; low is better" + sources_note});
   return rows;
 }
 
@@ -346,6 +371,8 @@ json skeleton_json(const ReportInput& input, const ReportOptions& options) {
           {"body_height", input.body_height},
           {"parents", input.point_parents},
           {"foot_points", input.foot_points},
+          {"facing", input.facing.squaredNorm() > 0.0 ? json{input.facing.x(), input.facing.y(), input.facing.z()}
+                                                      : json(nullptr)},
           {"data", std::move(data)}};
 }
 
@@ -401,6 +428,8 @@ ReportMetrics compute_report_metrics(const ReportInput& input, const ReportOptio
                                                 junctions.window_s, junctions.source_p99_acceleration);
   m.foot_skate = measure_foot_skate(input.points, input.frame_time_s, input.foot_points, input.up,
                                     input.body_height, options.foot_skate);
+  m.skating = input.skating;
+  m.source_skating = input.plan.source_skating;
   return m;
 }
 
@@ -436,7 +465,8 @@ std::string report_summary(const ReportMetrics& m) {
   out << "foot skate: " << (std::isfinite(f.mean_speed) ? fixed(f.mean_speed, 2) + " u/s mean during contact, " +
                                                               percent(f.sliding_share) + " of contacts sliding"
                                                         : std::string("no foot contact found"))
-      << " (contact in " << percent(f.contact_share) << " of foot frames)\n";
+      << " (contact in " << percent(f.contact_share) << " of foot frames)\n"
+      << skating_summary(m.skating, m.source_skating);
   return out.str();
 }
 
@@ -546,6 +576,8 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   in.body_height = motion::rest_height(sk, rest_up);
   if (!(in.body_height > 0.0)) in.body_height = 1.0;  // a degenerate rest pose: any positive scale will do
   in.foot_points = find_foot_points(sk, rest_up);
+  in.skating = measure_skating_figures(motion, in.up);
+  in.facing = mean_facing(motion, in.up);
   in.motion_curve.start_s = 0.0;
   in.motion_curve.step_s = motion.frame_time_s;
   in.motion_curve.values.assign(beats.curve.data(), beats.curve.data() + beats.curve.size());
@@ -603,7 +635,81 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& mu
   out.junctions.junction_times_s = dance.junction_times_s;
   out.junctions.window_s = dance.junction_window_s;
   out.junctions.source_p99_acceleration = dance.source_p99_acceleration;
+  out.source_skating = source_skating_figures(dance);
   return out;
+}
+
+SkatingFigures measure_skating_figures(const motion::Motion& motion, motion::Axis up) {
+  SkatingFigures out;
+  const std::vector<motion::LegChain> legs = motion::find_legs(motion.skeleton);
+  if (legs.size() != 2 || motion.frame_count() == 0) return out;
+  const double scale = motion::metres_per_unit(motion.skeleton, legs);
+  const motion::PointMatrix points = motion::forward_kinematics(motion);
+  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale);
+  out.ratio = ratio.ratio;
+  out.contact_frames = 0.0;
+  for (std::size_t n : ratio.contact_frames) out.contact_frames += static_cast<double>(n);
+  out.pfc = motion::measure_pfc(points, motion.frame_time_s, 0, legs, up, scale);
+  return out;
+}
+
+Eigen::Vector3d mean_facing(const motion::Motion& motion, motion::Axis up) {
+  const std::vector<motion::LegChain> legs = motion::find_legs(motion.skeleton);
+  if (legs.size() != 2 || motion.frame_count() == 0) return Eigen::Vector3d::Zero();
+  const motion::PointMatrix points = motion::forward_kinematics(motion);
+  const int u = static_cast<int>(up);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (Eigen::Index f = 0; f < points.rows(); ++f)
+    for (const motion::LegChain& leg : legs) {
+      Eigen::Vector3d d = (points.block<1, 3>(f, 3 * leg.toe_point) - points.block<1, 3>(f, 3 * leg.ankle)).transpose();
+      d[u] = 0.0;
+      const double length = d.norm();
+      if (length > 0.0) sum += d / length;
+    }
+  // Below a thousandth of the samples: the feet point every way (or straight down), no heading.
+  if (!(sum.norm() > 1e-3 * static_cast<double>(2 * points.rows()))) return Eigen::Vector3d::Zero();
+  return sum.normalized();
+}
+
+SkatingFigures source_skating_figures(const DanceResult& dance) {
+  std::map<int, double> output_s;  // per used clip: output time its segments fill
+  const std::size_t n = std::min(dance.plan.segments.size(), dance.segments.size());
+  for (std::size_t i = 0; i < n; ++i)
+    output_s[dance.plan.segments[i].clip] += std::max(0.0, dance.segments[i].end_s - dance.segments[i].start_s);
+  double ratio = 0.0, contacts = 0.0, pfc = 0.0, ratio_weight = 0.0, pfc_weight = 0.0;
+  for (const auto& [clip, weight] : output_s) {
+    if (!(weight > 0.0)) continue;
+    const SkatingFigures f = measure_skating_figures(dance.database.clips.at(static_cast<std::size_t>(clip)).motion,
+                                                     dance.database.up);
+    if (std::isfinite(f.ratio)) {
+      ratio += weight * f.ratio;
+      contacts += weight * f.contact_frames;
+      ratio_weight += weight;
+    }
+    if (std::isfinite(f.pfc)) {
+      pfc += weight * f.pfc;
+      pfc_weight += weight;
+    }
+  }
+  SkatingFigures out;
+  if (ratio_weight > 0.0) {
+    out.ratio = ratio / ratio_weight;
+    out.contact_frames = contacts / ratio_weight;
+  }
+  if (pfc_weight > 0.0) out.pfc = pfc / pfc_weight;
+  return out;
+}
+
+std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources) {
+  const auto number = [](double x) { return std::isfinite(x) ? fixed(x, 3) : std::string("n/a"); };
+  const bool has_sources = std::isfinite(sources.ratio) || std::isfinite(sources.pfc);
+  std::ostringstream out;
+  out << "foot skating (Lodge ratio, EDGE PFC): ratio " << number(motion.ratio);
+  if (has_sources) out << " (sources " << number(sources.ratio) << ")";
+  out << ", PFC " << number(motion.pfc);
+  if (has_sources) out << " (sources " << number(sources.pfc) << ")";
+  out << ", " << fixed(motion.contact_frames, 0) << " contact frames\n";
+  return out.str();
 }
 
 ReportMetrics write_dance_report(const std::filesystem::path& report_path, const motion::Motion& written,

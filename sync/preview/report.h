@@ -64,6 +64,32 @@ struct ReportJunctions {
   double source_p99_acceleration = kNaN;  // 99th percentile of the used source clips' joint accelerations
 };
 
+// Foot skating by the measures of motion/foot_skating.h: Lodge's skating ratio (skating over contact
+// frames, the mean of the two feet) and EDGE's PFC (low is better), on world positions scaled to metres
+// by the rig's leg length. NaN when the rig has not two legs (motion::find_legs).
+struct SkatingFigures {
+  double ratio = kNaN;
+  double contact_frames = 0.0;  // Lodge contact frames, summed over the feet (over sources: weighted mean)
+  double pfc = kNaN;
+};
+
+// The figures of one motion; `up` is its world up axis (motion::guess_world_up_axis).
+SkatingFigures measure_skating_figures(const motion::Motion& motion, motion::Axis up);
+
+// The figures of a dance's source clips, each used clip measured whole (on the database's up axis) and
+// weighted by the output time its segments fill (end_s - start_s): what the dance would score if it
+// skated as much as the material it plays. NaN without segments or legs.
+SkatingFigures source_skating_figures(const DanceResult& dance);
+
+// One line for the terminal: "foot skating: ratio D (sources S), PFC D (sources S), N contact frames".
+std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources);
+
+// The character's mean facing direction in the ground plane: the sum over frames and both feet of the
+// ankle-to-toe direction projected on the ground (a heading mean that long stretches facing one way
+// dominate), normalized; world axes, unit length. Zero when the rig has not two legs or the sum
+// vanishes.
+Eigen::Vector3d mean_facing(const motion::Motion& motion, motion::Axis up);
+
 // What the report shows of a dance plan.
 struct ReportPlan {
   std::vector<ReportSegment> segments;    // in time order
@@ -71,6 +97,7 @@ struct ReportPlan {
   double band_min = 0.8;                  // allowed speed-ratio band
   double band_max = 1.25;
   ReportJunctions junctions;              // none: no junction metric
+  SkatingFigures source_skating;          // source_skating_figures (NaN: unknown)
 };
 
 struct ReportInput {
@@ -96,6 +123,8 @@ struct ReportInput {
   motion::Axis up = motion::Axis::Y;
   double body_height = 0.0;               // rest-pose height along `up`, file units, > 0
   std::vector<int> foot_points;           // see find_foot_points
+  SkatingFigures skating;                 // measure_skating_figures of the motion
+  Eigen::Vector3d facing = Eigen::Vector3d::Zero();  // mean_facing: the preview's front view looks at it
   SampledCurve motion_curve;              // the connected ST-PCA curve, file units
   std::vector<double> motion_beats_s;     // ST-PCA motion beats, ascending
   double motion_tempo_bpm = 0.0;
@@ -133,6 +162,8 @@ struct ReportMetrics {
                                      // linearly between each segment's first and last
   JunctionAcceleration junctions;    // at the plan's junctions (empty without them)
   FootSkate foot_skate;
+  SkatingFigures skating;            // the motion's (ReportInput::skating)
+  SkatingFigures source_skating;     // its sources' (ReportPlan::source_skating; NaN without a dance)
   ReportOptions options;             // the parameters used
 };
 

@@ -11,6 +11,7 @@ add_executable(tests_sync
   eval/test_variety.cpp
   eval/test_retarget_feet.cpp
   preview/test_report.cpp
+  preview/test_report_feet.cpp
   io/test_plan_file.cpp
 )
 target_link_libraries(tests_sync PRIVATE cadence::sync cadence_catch_main cadence_warnings nlohmann_json::nlohmann_json)

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <limits>
@@ -17,6 +18,7 @@
 #include "sync/eval/alignment.h"
 #include "sync/io/clip_database.h"
 #include "sync/io/plan_file.h"
+#include "sync/preview/report.h"
 #include "sync/synth/dance.h"
 #include "sync/synth/render.h"
 #include "test_support.h"
@@ -34,6 +36,7 @@ struct Outcome {
   double music_duration_s = 0.0;
   // Root height along the animation's up axis: its range in the output and in the source clips used.
   double root_low = 0.0, root_high = 0.0, source_low = 0.0, source_high = 0.0;
+  SkatingFigures skating, source_skating;  // the written dance's, its sources' (output-time weighted)
 };
 
 // Range of the root's height along the animation's up axis (guess_world_up_axis) over a clip's frames.
@@ -61,16 +64,18 @@ Database annotate_copy(const fs::path& from, const std::string& suffix, const te
 
 // Dances to `music_path`, writes the BVH into `dir`, reads it back and checks the alignment on it.
 Outcome dance(const Database& db, const fs::path& music_path, const test::TempDir& dir,
-              const motion::Skeleton* skeleton = nullptr) {
+              const motion::Skeleton* skeleton = nullptr, const DanceOptions& dance_options = {}) {
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
   const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
   Outcome out;
   out.music_duration_s = analysis.duration_s;
-  out.result = synthesize_dance(load_clip_database(db.directory, db.index, skeleton), music);
+  out.result = synthesize_dance(load_clip_database(db.directory, db.index, skeleton), music, dance_options);
   const fs::path written_path = dir / (music_path.stem().string() + ".bvh");
   motion::write_bvh(out.result.motion, written_path);
   const motion::Motion written = motion::read_bvh(written_path);
   out.frames_read = written.frame_count();
+  out.skating = measure_skating_figures(written, motion::guess_world_up_axis(written));
+  out.source_skating = source_skating_figures(out.result);
   AlignmentInputs inputs;
   inputs.output = &written;
   inputs.music_beats_s = music.beat_times_s;
@@ -181,4 +186,68 @@ TEST_CASE("dance on the bundled example database and music meets the alignment t
   REQUIRE_THAT(o.result.database.skeleton_choice, Catch::Contains("cmu_60_01.bvh"));
   REQUIRE(o.result.database.warnings.size() == 3);  // 02_01, 05_06, 131_01: other rigs
   require_targets(o);
+}
+
+// Foot IK on the shared songs (docs/feet.md, "Measured"), with the 22-joint clips and with the salsa
+// clips, each dance with and without IK. Required: the junction bound with IK, and IK lowering the
+// skating ratio and the PFC summed over the dances (what keeps it on by default). Printed, per dance:
+// issue 17's criteria (skating ratio <= 1.1x the sources' + 0.01; ST-PCA and velocity shares within
+// 0.02 of the dance without IK), which the stage does not meet everywhere.
+TEST_CASE("foot IK lowers the dances' skating and keeps the junction bound", "[sync][dance][shared][foot_ik]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  std::vector<fs::path> songs;
+  for (const auto& entry : fs::directory_iterator(shared / "data" / "audio"))
+    if (entry.path().extension() == ".wav") songs.push_back(entry.path());
+  std::sort(songs.begin(), songs.end());
+  REQUIRE(songs.size() >= 8);
+  std::ostringstream table;
+  table << std::fixed << std::setprecision(3)
+        << "| clips | song | same plan | Lodge ratio: sources / no IK / IK (IK contact frames) | PFC: sources / "
+           "no IK / IK | ST-PCA share no IK / IK | velocity share no IK / IK | worst junction no IK / IK | "
+           "skating <= 1.1x + 0.01 | shares within 0.02 |\n";
+  double ratio_with = 0.0, ratio_without = 0.0, pfc_with = 0.0, pfc_without = 0.0;
+  int skating_met = 0, alignment_met = 0, dances = 0;
+  for (const auto& [folder, suffix] : {std::pair{"bvh", "_poses.bvh"}, std::pair{"bvh-salsa", ".bvh"}}) {
+    test::TempDir dir;
+    const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
+    for (const fs::path& song : songs) {
+      INFO(folder << " " << song.filename().string());
+      DanceOptions off;
+      off.foot_ik = false;
+      const Outcome without = dance(db, song, dir, nullptr, off);
+      const Outcome with = dance(db, song, dir);
+      bool same = with.result.plan.segments.size() == without.result.plan.segments.size();
+      for (std::size_t k = 0; same && k < with.result.plan.segments.size(); ++k)
+        same = with.result.plan.segments[k].clip == without.result.plan.segments[k].clip &&
+               with.result.plan.segments[k].music_beats == without.result.plan.segments[k].music_beats &&
+               with.result.plan.segments[k].source_beats == without.result.plan.segments[k].source_beats;
+      const bool skating_ok = with.skating.ratio <= 1.1 * with.source_skating.ratio + 0.01;
+      const bool alignment_ok =
+          std::abs(with.check.stpca.alignment.share_matched - without.check.stpca.alignment.share_matched) <= 0.02 &&
+          std::abs(with.check.velocity.alignment.share_matched - without.check.velocity.alignment.share_matched) <= 0.02;
+      table << "| " << folder << " | " << song.stem().string() << " | " << (same ? "yes" : "no") << " | "
+            << with.source_skating.ratio << " / " << without.skating.ratio << " / " << with.skating.ratio << " ("
+            << std::setprecision(0) << with.skating.contact_frames << std::setprecision(3) << ") | "
+            << with.source_skating.pfc << " / " << without.skating.pfc << " / " << with.skating.pfc << " | "
+            << without.check.stpca.alignment.share_matched << " / " << with.check.stpca.alignment.share_matched
+            << " | " << without.check.velocity.alignment.share_matched << " / "
+            << with.check.velocity.alignment.share_matched << " | " << without.check.worst_junction_ratio << " / "
+            << with.check.worst_junction_ratio << " | " << (skating_ok ? "yes" : "no") << " | "
+            << (alignment_ok ? "yes" : "no") << " |\n";
+      CHECK(with.check.worst_junction_ratio <= 2.0);
+      ratio_with += with.skating.ratio;
+      ratio_without += without.skating.ratio;
+      pfc_with += with.skating.pfc;
+      pfc_without += without.skating.pfc;
+      skating_met += skating_ok ? 1 : 0;
+      alignment_met += alignment_ok ? 1 : 0;
+      ++dances;
+    }
+  }
+  table << dances << " dances: mean Lodge ratio no IK " << ratio_without / dances << ", IK " << ratio_with / dances
+        << "; mean PFC no IK " << pfc_without / dances << ", IK " << pfc_with / dances << "; skating criterion met "
+        << skating_met << ", alignment criterion met " << alignment_met << "\n";
+  WARN(table.str());
+  CHECK(ratio_with < ratio_without);
+  CHECK(pfc_with < pfc_without);
 }
