@@ -72,22 +72,6 @@ std::vector<double> local_floor(const std::vector<double>& values, int half, dou
   return out;
 }
 
-std::vector<ContactInterval> intervals_of(const std::vector<char>& mask) {
-  std::vector<ContactInterval> out;
-  const int n = static_cast<int>(mask.size());
-  for (int f = 0; f < n;) {
-    if (!mask[static_cast<std::size_t>(f)]) {
-      ++f;
-      continue;
-    }
-    int last = f;
-    while (last + 1 < n && mask[static_cast<std::size_t>(last + 1)]) ++last;
-    out.push_back({f, last});
-    f = last + 1;
-  }
-  return out;
-}
-
 // Closes gaps of at most max_gap frames, then drops contacts shorter than min_frames.
 std::vector<ContactInterval> clean_intervals(const std::vector<ContactInterval>& raw, int max_gap, int min_frames) {
   std::vector<ContactInterval> merged;
@@ -226,7 +210,7 @@ ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, con
       down = down ? stay : enter;
       mask[f] = down;
     }
-    out.feet.push_back({leg, clean_intervals(intervals_of(mask), max_gap, std::max(1, min_frames))});
+    out.feet.push_back({leg, clean_intervals(contact_intervals(mask), max_gap, std::max(1, min_frames))});
   }
   return out;
 }
@@ -236,6 +220,22 @@ std::vector<char> contact_mask(const FootContacts& foot, int frame_count) {
   for (const ContactInterval& c : foot.contacts)
     for (int f = std::max(0, c.first_frame); f <= c.last_frame && f < frame_count; ++f) mask[static_cast<std::size_t>(f)] = 1;
   return mask;
+}
+
+std::vector<ContactInterval> contact_intervals(const std::vector<char>& mask) {
+  std::vector<ContactInterval> out;
+  const int n = static_cast<int>(mask.size());
+  for (int f = 0; f < n;) {
+    if (!mask[static_cast<std::size_t>(f)]) {
+      ++f;
+      continue;
+    }
+    int last = f;
+    while (last + 1 < n && mask[static_cast<std::size_t>(last + 1)]) ++last;
+    out.push_back({f, last});
+    f = last + 1;
+  }
+  return out;
 }
 
 }  // namespace cadence::motion

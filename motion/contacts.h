@@ -110,4 +110,7 @@ ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, con
 // Per frame 1 where the foot is in contact, 0 elsewhere (frame_count entries).
 std::vector<char> contact_mask(const FootContacts& foot, int frame_count);
 
+// The runs of non-zero entries of a per-frame mask, as intervals (the inverse of contact_mask).
+std::vector<ContactInterval> contact_intervals(const std::vector<char>& mask);
+
 }  // namespace cadence::motion

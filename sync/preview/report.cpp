@@ -521,6 +521,13 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
                         {"beats", {s.first_music_beat, s.last_music_beat}},
                         {"cost", number_or_null(s.transition_cost)}});
   data["segments"] = std::move(segments);
+  json contacts = json::array();
+  for (const ReportFootContacts& foot : input.contacts) {
+    json intervals = json::array();
+    for (const auto& [first_s, last_s] : foot.intervals_s) intervals.push_back({first_s, last_s});
+    contacts.push_back({{"foot", foot.foot}, {"intervals_s", std::move(intervals)}});
+  }
+  data["contacts"] = std::move(contacts);
   if (!input.plan.speed.empty()) {
     json spans = json::array();
     for (const SpeedSpan& s : input.plan.speed) spans.push_back({round_time(s.start_s), round_time(s.end_s), s.ratio});
@@ -578,6 +585,18 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   in.foot_points = find_foot_points(sk, rest_up);
   in.skating = measure_skating_figures(motion, in.up);
   in.facing = mean_facing(motion, in.up);
+  const std::vector<motion::LegChain> legs = motion::find_legs(sk);
+  if (legs.size() == 2 && motion.frame_count() > 0) {
+    const motion::ClipContacts contacts = motion::detect_contacts(in.points, motion.frame_time_s, legs, in.up,
+                                                                  motion::metres_per_unit(sk, legs));
+    for (const motion::FootContacts& foot : contacts.feet) {
+      ReportFootContacts out{foot.leg.name, {}};
+      for (const motion::ContactInterval& c : foot.contacts)
+        out.intervals_s.emplace_back(frames_to_seconds(c.first_frame, motion.frame_time_s),
+                                     frames_to_seconds(c.last_frame, motion.frame_time_s));
+      in.contacts.push_back(std::move(out));
+    }
+  }
   in.motion_curve.start_s = 0.0;
   in.motion_curve.step_s = motion.frame_time_s;
   in.motion_curve.values.assign(beats.curve.data(), beats.curve.data() + beats.curve.size());

@@ -16,6 +16,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "audio/analyze.h"
@@ -100,6 +101,12 @@ struct ReportPlan {
   SkatingFigures source_skating;          // source_skating_figures (NaN: unknown)
 };
 
+// One foot's contacts (motion::detect_contacts on the motion), for the timeline.
+struct ReportFootContacts {
+  std::string foot;                                    // the ankle joint's name
+  std::vector<std::pair<double, double>> intervals_s;  // times of each contact's first and last frame, s
+};
+
 struct ReportInput {
   std::string title = "Cadence alignment report";
   std::string motion_label;   // what the page calls the inputs (file names)
@@ -125,6 +132,7 @@ struct ReportInput {
   std::vector<int> foot_points;           // see find_foot_points
   SkatingFigures skating;                 // measure_skating_figures of the motion
   Eigen::Vector3d facing = Eigen::Vector3d::Zero();  // mean_facing: the preview's front view looks at it
+  std::vector<ReportFootContacts> contacts;  // per leg (none without two legs), drawn on the timeline
   SampledCurve motion_curve;              // the connected ST-PCA curve, file units
   std::vector<double> motion_beats_s;     // ST-PCA motion beats, ascending
   double motion_tempo_bpm = 0.0;

@@ -25,23 +25,6 @@ std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
   return legs;
 }
 
-// Runs of 1s in a per-frame mask as contact intervals.
-std::vector<motion::ContactInterval> runs_of(const std::vector<char>& down) {
-  std::vector<motion::ContactInterval> out;
-  const int frames = static_cast<int>(down.size());
-  for (int f = 0; f < frames;) {
-    if (!down[static_cast<std::size_t>(f)]) {
-      ++f;
-      continue;
-    }
-    int last = f;
-    while (last + 1 < frames && down[static_cast<std::size_t>(last + 1)]) ++last;
-    out.push_back({f, last});
-    f = last + 1;
-  }
-  return out;
-}
-
 }  // namespace
 
 std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database,
@@ -54,9 +37,9 @@ std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, con
   const std::vector<motion::LegChain> legs = usable_legs(skeleton);
   if (legs.empty() || segments.empty()) return {};
 
-  // The database's up axis (the clips' vote), not each clip's own guess: one clip's pose can mislead it.
   const double scale = motion::metres_per_unit(skeleton, legs);
-  // Per used clip, per leg, per source frame: in contact.
+  // Per used clip, per leg, per source frame: in contact. On the database's up axis (the clips' vote),
+  // not each clip's own guess, which one clip's pose can mislead.
   std::map<int, std::vector<std::vector<char>>> masks;
   const auto masks_of = [&](int clip) -> const std::vector<std::vector<char>>& {
     auto it = masks.find(clip);
@@ -116,7 +99,7 @@ std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, con
       if (!have_step) step = (output_points.block<1, 3>(f, p) - output_points.block<1, 3>(f - 1, p)).transpose();
       natural.block<1, 3>(f, p) = natural.block<1, 3>(f - 1, p) + step.transpose();
     }
-    const motion::FootContacts foot{legs[k], runs_of(down)};
+    const motion::FootContacts foot{legs[k], motion::contact_intervals(down)};
     goals.push_back(motion::contact_goals(foot, natural, output_points, ease));
   }
   return goals;

@@ -240,6 +240,12 @@ TEST_CASE("hysteresis, gap closing and the minimum duration shape the contacts",
     const std::vector<char> mask = contact_mask(FootContacts{legs[0], c}, frames);
     CHECK(mask[20] == 1);
     CHECK(mask[50] == 0);
+    const std::vector<ContactInterval> back = contact_intervals(mask);  // the inverse of contact_mask
+    REQUIRE(back.size() == 1);
+    CHECK(back[0].first_frame == 10);
+    CHECK(back[0].last_frame == 29);
+    CHECK(contact_intervals({1, 1, 0, 1}).size() == 2);
+    CHECK(contact_intervals({0, 0}).empty());
   }
   SECTION("a fast foot near the ground is not in contact") {
     const int frames = 60;

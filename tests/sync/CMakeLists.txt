@@ -23,6 +23,13 @@ add_test(NAME cli_dance_example
           --index ${CMAKE_CURRENT_BINARY_DIR}/dance_index.json -o ${CMAKE_CURRENT_BINARY_DIR}/dance.bvh --seed 1)
 set_tests_properties(cli_dance_example PROPERTIES
   PASS_REGULAR_EXPRESSION "alignment \\(stpca, re-detected on the written BVH\\).*wrote .*dance.bvh")
+# The skating line (dance and sources) with the foot IK stage turned off.
+add_test(NAME cli_dance_no_foot_ik
+  COMMAND cadence dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+          --index ${CMAKE_CURRENT_BINARY_DIR}/dance_no_ik_index.json -o ${CMAKE_CURRENT_BINARY_DIR}/dance_no_ik.bvh
+          --seed 1 --no-foot-ik)
+set_tests_properties(cli_dance_no_foot_ik PROPERTIES
+  PASS_REGULAR_EXPRESSION "foot skating \\(Lodge ratio, EDGE PFC\\): ratio [0-9.]+ \\(sources [0-9.]+\\), PFC [0-9.]+ \\(sources [0-9.]+\\)")
 add_test(NAME cli_dance_bad_music
   COMMAND cadence dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.beats --db ${PROJECT_SOURCE_DIR}/examples/db
           --index ${CMAKE_CURRENT_BINARY_DIR}/dance_index.json -o ${CMAKE_CURRENT_BINARY_DIR}/bad.bvh)

@@ -79,3 +79,20 @@ TEST_CASE("the preview's front view faces the character's mean heading", "[sync]
   const motion::Motion stick = test::swing_motion(test::stick_skeleton(), 0.5, 2.0, 30.0);
   CHECK(mean_facing(stick, motion::Axis::Y).isZero());
 }
+
+TEST_CASE("the report's timeline holds each foot's contacts", "[sync][report][feet]") {
+  const motion::Motion m = sliding_biped(0.0, 2.0);  // both feet down all along
+  const motion::MotionBeats beats;
+  const ReportInput input = make_report_input(m, beats, nullptr, nullptr);
+  REQUIRE(input.contacts.size() == 2);
+  for (const ReportFootContacts& foot : input.contacts) {
+    REQUIRE(foot.intervals_s.size() == 1);
+    CHECK(foot.intervals_s.front().first == Approx(0.0));
+    CHECK(foot.intervals_s.front().second == Approx(2.0));
+  }
+  CHECK(input.contacts[0].foot != input.contacts[1].foot);
+  const std::string page = render_report_html(input, compute_report_metrics(input));
+  CHECK_THAT(page, Catch::Contains("\"contacts\":[{\"foot\":\"" + input.contacts[0].foot + "\""));
+  const motion::Motion stick = test::swing_motion(test::stick_skeleton(), 0.5, 2.0, 30.0);
+  CHECK(make_report_input(stick, beats, nullptr, nullptr).contacts.empty());
+}

@@ -134,6 +134,15 @@ void require_targets(const Outcome& o) {
   REQUIRE(o.check.stpca.above_chance >= 0.3);
 }
 
+// The shared corpus's songs (*.wav in data/audio), sorted.
+std::vector<fs::path> shared_songs(const fs::path& shared) {
+  std::vector<fs::path> songs;
+  for (const auto& entry : fs::directory_iterator(shared / "data" / "audio"))
+    if (entry.path().extension() == ".wav") songs.push_back(entry.path());
+  std::sort(songs.begin(), songs.end());
+  return songs;
+}
+
 }  // namespace
 
 TEST_CASE("dance on the shared 22-joint clips meets the alignment targets", "[sync][dance][shared]") {
@@ -156,10 +165,7 @@ TEST_CASE("dance on every shared song keeps the hard bounds", "[sync][dance][sha
   CADENCE_REQUIRE_SHARED(shared);
   test::TempDir dir;
   const Database db = annotate_copy(shared / "data" / "bvh", "_poses.bvh", dir);
-  std::vector<fs::path> songs;
-  for (const auto& entry : fs::directory_iterator(shared / "data" / "audio"))
-    if (entry.path().extension() == ".wav") songs.push_back(entry.path());
-  std::sort(songs.begin(), songs.end());
+  const std::vector<fs::path> songs = shared_songs(shared);
   REQUIRE(songs.size() >= 8);
   std::ostringstream table;
   table << std::fixed << std::setprecision(2)
@@ -195,10 +201,7 @@ TEST_CASE("dance on the bundled example database and music meets the alignment t
 // 0.02 of the dance without IK), which the stage does not meet everywhere.
 TEST_CASE("foot IK lowers the dances' skating and keeps the junction bound", "[sync][dance][shared][foot_ik]") {
   CADENCE_REQUIRE_SHARED(shared);
-  std::vector<fs::path> songs;
-  for (const auto& entry : fs::directory_iterator(shared / "data" / "audio"))
-    if (entry.path().extension() == ".wav") songs.push_back(entry.path());
-  std::sort(songs.begin(), songs.end());
+  const std::vector<fs::path> songs = shared_songs(shared);
   REQUIRE(songs.size() >= 8);
   std::ostringstream table;
   table << std::fixed << std::setprecision(3)
