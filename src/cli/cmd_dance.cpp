@@ -45,7 +45,7 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--blend-window-beats", options.blend_window_beats,
                  "the blend window spans at least this many local motion-beat periods (0: --blend-window-s only)")
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
-  sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses (default: the rig whose usable clips hold the most motion beats)");
+  sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses; clips of other rigs are retargeted onto it (default: the rig whose usable clips hold the most motion beats)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
   sub.add_option("--blend", options.blend, "also write a ready Blender scene of the dance (as `cadence scene`)");
   sub.add_option("--blender", options.blender, "Blender executable for --blend (default: `blender` on PATH)");
@@ -113,10 +113,13 @@ int run_dance(const DanceCliOptions& options) {
   for (const motion::ClipAnnotation& clip : index.clips) refuse_same_file(output, database / clip.path);
   std::optional<motion::Motion> skeleton_source;
   if (!options.skeleton.empty()) skeleton_source = motion::read_bvh(options.skeleton);
-  sync::ClipDatabase db =
-      sync::load_clip_database(database, index, skeleton_source ? &skeleton_source->skeleton : nullptr);
+  sync::ClipDatabase db = sync::load_clip_database(database, index, skeleton_source ? &*skeleton_source : nullptr);
   for (const std::string& w : db.warnings) std::cerr << "warning: " << w << "\n";
   if (!db.skeleton_choice.empty()) std::cout << db.skeleton_choice << "\n";
+  std::cout << "database: " << db.clips.size() << " usable clips of " << index.clips.size() << " ("
+            << sync::rig_usage_summary(db) << "; " << db.warnings.size() << " skipped):";
+  for (std::size_t r = 0; r < db.rigs.size(); ++r) std::cout << (r == 0 ? " " : ", ") << db.rigs[r];
+  std::cout << "\n";
 
   sync::DanceOptions dance;
   dance.plan.max_speed_change = options.max_speed_change;

@@ -21,11 +21,29 @@
 
 namespace cadence::sync {
 
-ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton) {
+namespace {
+
+// Beat times of a clip retargeted with its first `dropped_frames` frames left out: moved earlier by
+// them, those before the new frame 0 dropped (half a frame of tolerance).
+std::vector<double> beats_after_dropped_frames(std::vector<double> beat_times_s, int dropped_frames, double frame_time_s) {
+  if (dropped_frames == 0) return beat_times_s;
+  const double shift_s = frames_to_seconds(dropped_frames, frame_time_s);
+  std::vector<double> out;
+  for (double t : beat_times_s)
+    if (t - shift_s > -0.5 * frame_time_s) out.push_back(std::max(0.0, t - shift_s));
+  return out;
+}
+
+}  // namespace
+
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig) {
   ClipDatabase db;
+  const bool rig_given = rig != nullptr;
   std::string reference_name;
-  if (skeleton != nullptr) {
-    db.skeleton = *skeleton;
+  // Clips in the order they are taken: the clip giving the output skeleton first.
+  std::vector<std::size_t> order;
+  if (rig != nullptr) {
+    db.skeleton = rig->skeleton;
     reference_name = "the --skeleton file";
   } else {
     std::vector<std::string> keys;
@@ -36,22 +54,57 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
     }
     const RigChoice choice = rig_with_most_beats(keys, beat_counts);
     if (choice.clip < inputs.size()) {
-      db.skeleton = inputs[choice.clip].motion.skeleton;
+      rig = &inputs[choice.clip].motion;  // inputs' motions are not moved from below
+      db.skeleton = rig->skeleton;
       reference_name = inputs[choice.clip].name;
     }
   }
-  for (ClipInput& in : inputs) {
+  // The first clip on the output rig with enough beats leads (for the chosen rig: the choice's clip).
+  const std::string output_key = rig_key(db.skeleton.names);
+  for (std::size_t i = 0; i < inputs.size() && order.empty() && !reference_name.empty(); ++i)
+    if (inputs[i].beat_times_s.size() >= kMinClipBeats && rig_key(inputs[i].motion.skeleton.names) == output_key)
+      order.push_back(i);
+  for (std::size_t i = 0; i < inputs.size(); ++i)
+    if (order.empty() || i != order.front()) order.push_back(i);
+  std::vector<std::string> rig_keys;
+  for (std::size_t i : order) {
+    ClipInput& in = inputs[i];
     if (in.beat_times_s.size() < kMinClipBeats) {
       db.warnings.push_back(too_few_beats_warning(in.name, in.beat_times_s.size()));
       continue;
     }
     if (reference_name.empty()) continue;
-    std::optional<motion::Motion> retargeted = retarget_by_name(in.motion, db.skeleton);
-    if (!retargeted) {
-      db.warnings.push_back(other_rig_warning(in.name, reference_name));
-      continue;
+    std::optional<motion::Motion> on_output = retarget_by_name(in.motion, db.skeleton);
+    const bool retargeted = !on_output;
+    if (retargeted) {
+      const motion::JointMapping mapping = motion::map_joints(in.motion.skeleton, db.skeleton);
+      if (!mapping.maps()) {
+        db.warnings.push_back(unmappable_rig_warning(in.name, reference_name, mapping));
+        continue;
+      }
+      motion::RetargetResult result = motion::retarget(in.motion, *rig, mapping);
+      in.beat_times_s = beats_after_dropped_frames(std::move(in.beat_times_s), result.first_source_frame,
+                                                   in.motion.frame_time_s);
+      if (in.beat_times_s.size() < kMinClipBeats) {
+        db.warnings.push_back(too_few_beats_warning(in.name, in.beat_times_s.size()));
+        continue;
+      }
+      // The index's energies are in the source rig's units; the planner compares clips on the output's.
+      in.energy_per_beat.clear();
+      on_output = std::move(result.motion);
     }
-    BeatClip clip{std::move(in.name), repair_rotation_glitches(*retargeted), std::move(in.beat_times_s),
+    const std::string key = rig_key(in.motion.skeleton.names);
+    auto rig_it = std::find(rig_keys.begin(), rig_keys.end(), key);
+    if (rig_it == rig_keys.end()) {
+      rig_keys.push_back(key);
+      const std::string family = motion::find_joint_roles(in.motion.skeleton).family;
+      db.rigs.push_back(std::to_string(in.motion.skeleton.joint_count()) + "-joint " + (family.empty() ? "" : family + " ") +
+                        "rig of " + in.name);
+      rig_it = rig_keys.end() - 1;
+    }
+    db.clip_rigs.push_back(static_cast<int>(rig_it - rig_keys.begin()));
+    db.retargeted.push_back(retargeted);
+    BeatClip clip{std::move(in.name), repair_rotation_glitches(*on_output), std::move(in.beat_times_s),
                   std::move(in.energy_per_beat)};
     clip.beat_confidence = in.beat_confidence;
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
@@ -59,7 +112,7 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
   }
   if (db.clips.empty())
     throw Error("no usable clips: the database has no clip with at least 2 motion beats" +
-                std::string(skeleton != nullptr ? " whose joint names match the --skeleton file" : ""));
+                std::string(rig_given ? " that maps onto the --skeleton file" : ""));
   // The up axis of the animation, by vote over the usable clips (ties: the first clip's): many rigs stand
   // Y-up at rest and are turned Z-up by their root channels (the shared 22-joint refits), so the rest
   // pose's axis would turn segments about a horizontal axis and make the character climb. The body
@@ -77,6 +130,19 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Sk
   db.body_height = motion::rest_height(db.skeleton, motion::guess_up_axis(db.skeleton));
   if (!(db.body_height > 0.0)) db.body_height = 1.0;
   return db;
+}
+
+std::string rig_usage_summary(const ClipDatabase& database, const std::vector<int>* used) {
+  std::set<int> rigs;
+  int retargeted = 0;
+  for (std::size_t c = 0; c < database.clips.size(); ++c) {
+    if (used != nullptr && std::find(used->begin(), used->end(), static_cast<int>(c)) == used->end()) continue;
+    if (c < database.clip_rigs.size()) rigs.insert(database.clip_rigs[c]);
+    if (c < database.retargeted.size() && database.retargeted[c]) ++retargeted;
+  }
+  std::ostringstream s;
+  s << rigs.size() << (rigs.size() == 1 ? " rig" : " rigs") << ", " << retargeted << " retargeted onto the output skeleton";
+  return s.str();
 }
 
 namespace {
@@ -235,8 +301,9 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
       worst = t.cost;
       worst_beat = t.music_beat;
     }
+  const std::vector<int> used_list(used.begin(), used.end());
   s << "dance: " << result.plan.segments.size() << " segments from " << used.size() << " of "
-    << result.database.clips.size() << " usable clips, " << covered << " of "
+    << result.database.clips.size() << " usable clips (" << rig_usage_summary(result.database, &used_list) << "), " << covered << " of "
     << (music.beat_times_s.size() - 1) << " music beat intervals covered, "
     << result.motion.frame_count() << " frames at " << std::setprecision(1) << result.motion.fps() << " fps ("
     << std::setprecision(2) << result.motion.duration_s() << " s)\n";

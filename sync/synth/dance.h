@@ -44,16 +44,34 @@ struct ClipDatabase {
   motion::Skeleton skeleton;            // the output skeleton
   motion::Axis up = motion::Axis::Y;    // the animation's up axis (motion::guess_world_up_axis, clips' vote)
   double body_height = 0.0;             // rest height along the rest pose's up axis, file units
-  std::vector<BeatClip> clips;          // usable clips, retargeted onto `skeleton`
+  std::vector<BeatClip> clips;          // usable clips, on `skeleton`
   std::vector<std::string> warnings;    // one per skipped clip, naming it and why
   std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)
+  std::vector<std::string> rigs;        // the source rigs of the usable clips, by joint count, naming family
+                                        // (motion::find_joint_roles) and first clip ("43-joint daz rig of a.bvh")
+  std::vector<int> clip_rigs;           // per usable clip, its source rig (index into rigs)
+  std::vector<bool> retargeted;         // per usable clip: true when motion::retarget put it on `skeleton`
 };
 
-// Keeps the clips whose joint names match the output skeleton and that have at least 2 motion beats;
-// the rest are skipped with a warning. The output skeleton is `skeleton`, or when null that of the rig
-// (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig
-// met first; the rig's first clip gives the skeleton. Throws Error when no clip is usable.
-ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Skeleton* skeleton = nullptr);
+// The usable clips on one output skeleton. The output skeleton is `rig`'s, or when null that of the rig
+// (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig met
+// first; that rig's first clip gives the skeleton. The first clip with at least 2 beats on the output
+// rig (its joint names) comes first in `clips`, so the output frame rate is its own
+// (DanceOptions::frame_time_s); the others keep their input order. Each clip with at least 2
+// motion beats is used:
+//  - with the output skeleton's joint names, its channels are copied by name (retarget_by_name);
+//  - otherwise, when its rig maps onto the output skeleton (motion::map_joints, the required roles of
+//    both rigs found), it is retargeted (motion::retarget, onto `rig` or the chosen clip, whose frames
+//    give the output's world up axis). Its beats are the input's (detected on the source clip) moved by
+//    an added T-pose frame the retargeting left out (beats before it are dropped); the source's frame
+//    time is kept; its energy per beat is recomputed on the output skeleton (units of the output rig).
+// The rest are skipped with a warning naming the clip and why (too few beats, missing joint roles).
+// Throws Error when no clip is usable.
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig = nullptr);
+
+// "2 rigs, 5 retargeted onto the output skeleton": how many source rigs the usable clips of `database`
+// (or, with `used`, those clip indices) come from, and how many of them were retargeted.
+std::string rig_usage_summary(const ClipDatabase& database, const std::vector<int>* used = nullptr);
 
 struct DanceOptions {
   PlanOptions plan;

@@ -34,4 +34,14 @@ std::string other_rig_warning(const std::string& clip, const std::string& refere
   return clip + ": skipped, its joint names differ from the output skeleton's (" + reference + ")";
 }
 
+std::string unmappable_rig_warning(const std::string& clip, const std::string& reference,
+                                   const motion::JointMapping& mapping) {
+  const bool source_side = !mapping.missing_in_source.empty();
+  std::string roles;
+  for (motion::JointRole r : source_side ? mapping.missing_in_source : mapping.missing_in_output)
+    roles += (roles.empty() ? "" : ", ") + std::string(motion::joint_role_name(r));
+  return other_rig_warning(clip, reference) + " and do not map onto it: no joint for " + roles +
+         (source_side ? " in the clip's rig" : " in the output rig");
+}
+
 }  // namespace cadence::sync

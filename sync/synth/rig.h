@@ -1,11 +1,14 @@
 // Rigs: for the synthesizer a rig is a set of joint names (same_joint_names). The default output rig
 // and the warnings for skipped clips, shared by select_usable_clips (clips in memory) and
-// load_clip_database (clips chosen from an index before they are read).
+// load_clip_database (clips chosen from an index before they are read). Clips of another rig are
+// retargeted onto the output skeleton when their joints map (motion/retarget.h), else skipped.
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <vector>
+
+#include "motion/retarget.h"
 
 namespace cadence::sync {
 
@@ -29,5 +32,9 @@ constexpr std::size_t kMinClipBeats = 2;
 // output skeleton (`reference`: where that skeleton came from).
 std::string too_few_beats_warning(const std::string& clip, std::size_t beat_count);
 std::string other_rig_warning(const std::string& clip, const std::string& reference);
+// The warning for a clip whose rig does not map onto the output skeleton: the required joint roles
+// (motion::required_joint_roles) missing in the clip's rig or in the output's.
+std::string unmappable_rig_warning(const std::string& clip, const std::string& reference,
+                                   const motion::JointMapping& mapping);
 
 }  // namespace cadence::sync

@@ -16,6 +16,7 @@
 #include "sync/io/plan_file.h"
 #include "sync/synth/dance.h"
 #include "sync/synth/render.h"
+#include "motion/retarget_support.h"
 #include "sync/synthetic.h"
 #include "test_support.h"
 
@@ -196,7 +197,8 @@ TEST_CASE("an annotated directory dances on the rig whose clips hold the most be
   REQUIRE(db.warnings.size() == 1);
   REQUIRE_THAT(db.warnings.front(), Catch::Contains("a_other.bvh") && Catch::Contains("b_stick.bvh"));
   // --skeleton still decides when given, and then no choice is reported.
-  const ClipDatabase given = load_clip_database(dir.path, annotated.index, &other);
+  const motion::Motion other_rig = test::swing_motion(other, 0.5, 1.0, 60.0, 0.0, 1.0);
+  const ClipDatabase given = load_clip_database(dir.path, annotated.index, &other_rig);
   REQUIRE(given.clips.size() == 1);
   REQUIRE(given.clips.front().name == "a_other.bvh");
   REQUIRE(given.skeleton_choice.empty());
@@ -324,4 +326,115 @@ TEST_CASE("a rig standing Y-up at rest but Z-up in its animation dances on the g
     REQUIRE(height >= source_low - 0.1 * db.body_height);
     REQUIRE(height <= source_high + 0.1 * db.body_height);
   }
+}
+
+namespace {
+
+// `m` without its first `frames` frames (another stretch of the same sinusoids).
+motion::Motion without_first_frames(motion::Motion m, int frames) {
+  m.channels = motion::FrameMatrix(m.channels.bottomRows(m.frame_count() - frames));
+  return m;
+}
+
+// A clip with regular beats every period_s from 0.25 s to its end.
+ClipInput beat_input(const std::string& name, motion::Motion m, double period_s) {
+  ClipInput in;
+  in.name = name;
+  for (double t = 0.25; t < m.duration_s() - 0.1; t += period_s) in.beat_times_s.push_back(t);
+  in.motion = std::move(m);
+  return in;
+}
+
+}  // namespace
+
+TEST_CASE("a database of two rigs dances with clips of both on the output rig; an unmappable clip is skipped",
+          "[sync][dance][retarget]") {
+  const motion::Skeleton cgspeed = test::cgspeed_rig();
+  const motion::Skeleton daz = test::daz_rig();
+  const Eigen::Matrix3d y_to_z = Eigen::AngleAxisd(std::numbers::pi / 2.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  std::vector<ClipInput> inputs;
+  // The Daz clips come first in input order, at 50 fps; the three cgspeed clips (60 fps) hold more beats.
+  motion::Motion daz_a = test::animate(daz, 400, y_to_z, 1.7);
+  daz_a.frame_time_s = 1.0 / 50.0;
+  motion::Motion daz_b = without_first_frames(test::animate(daz, 520, y_to_z, 1.7), 120);
+  daz_b.frame_time_s = 1.0 / 50.0;
+  // daz_b.bvh starts with an added T-pose frame (the rest pose at the origin): dropped, its beats move.
+  motion::Motion with_tpose = daz_b;
+  with_tpose.channels = motion::FrameMatrix::Zero(daz_b.frame_count() + 1, daz_b.channels.cols());
+  with_tpose.channels.bottomRows(daz_b.frame_count()) = daz_b.channels;
+  REQUIRE(motion::detect_added_tpose(with_tpose));
+  inputs.push_back(beat_input("daz_a.bvh", daz_a, 0.55));
+  inputs.push_back(beat_input("daz_b.bvh", with_tpose, 0.5));
+  for (int k = 0; k < 3; ++k)
+    inputs.push_back(beat_input("cgspeed_" + std::to_string(k) + ".bvh",
+                                without_first_frames(test::animate(cgspeed, 360 + 90 * k, Eigen::Matrix3d::Identity(), 34.0), 90 * k),
+                                0.5 + 0.03 * k));
+  // A rig without legs below the hip or hands: it maps onto nothing.
+  inputs.push_back(beat_input("stick.bvh", test::swing_motion(test::stick_skeleton("ZXY"), 0.5, 6.0, 60.0, 0.0, 1.0), 0.5));
+
+  const ClipDatabase db = select_usable_clips(inputs);
+  REQUIRE(db.skeleton.names == cgspeed.names);
+  REQUIRE(db.clips.size() == 5);
+  REQUIRE(db.clips.front().name == "cgspeed_0.bvh");  // the clip giving the output skeleton comes first
+  REQUIRE(db.rigs.size() == 2);
+  REQUIRE(rig_usage_summary(db) == "2 rigs, 2 retargeted onto the output skeleton");
+  REQUIRE(db.warnings.size() == 1);
+  REQUIRE_THAT(db.warnings.front(), Catch::Contains("stick.bvh") && Catch::Contains("no joint for left_thigh") &&
+                                        Catch::Contains("in the clip's rig"));
+  for (std::size_t c = 0; c < db.clips.size(); ++c) {
+    const BeatClip& clip = db.clips[c];
+    INFO(clip.name);
+    REQUIRE(clip.motion.skeleton.names == cgspeed.names);
+    REQUIRE(clip.energy_per_beat.size() + 1 == clip.beat_times_s.size());
+    const bool from_daz = clip.name.rfind("daz", 0) == 0;
+    REQUIRE(db.retargeted[c] == from_daz);
+    // Retargeted clips keep the source's frame time.
+    REQUIRE(clip.motion.frame_time_s == Approx(from_daz ? 1.0 / 50.0 : 1.0 / 60.0));
+    if (clip.name == "daz_b.bvh") {
+      // One frame (the T-pose) fewer, and every beat one frame earlier.
+      REQUIRE(clip.motion.frame_count() == daz_b.frame_count());
+      const std::vector<double>& source = inputs[1].beat_times_s;
+      REQUIRE(clip.beat_times_s.size() == source.size());
+      for (std::size_t b = 0; b < source.size(); ++b) REQUIRE(clip.beat_times_s[b] == Approx(source[b] - 1.0 / 50.0));
+    }
+  }
+
+  // 70 beats (about 35 s) against clips of 5-8 s, with a cost on re-played material: the plan uses both rigs.
+  const MusicBeats music = synthetic_music(0.52, 70);
+  DanceOptions options;
+  options.plan.variety = 1.0;
+  const DanceResult result = synthesize_dance(db, music, options);
+  REQUIRE(result.motion.skeleton.names == cgspeed.names);
+  REQUIRE(result.motion.frame_time_s == Approx(1.0 / 60.0));  // the output rig's clip's
+  std::set<int> rigs_used;
+  for (const PlanSegment& seg : result.plan.segments) rigs_used.insert(result.database.clip_rigs[static_cast<std::size_t>(seg.clip)]);
+  REQUIRE(rigs_used.size() == 2);
+  REQUIRE_THAT(dance_summary(result, music), Catch::Contains("2 rigs"));
+  // Every planned beat, of either rig and frame rate, lands within half an output frame of its music beat.
+  for (std::size_t i = 0; i < result.plan.segments.size(); ++i) {
+    const PlanSegment& seg = result.plan.segments[i];
+    const BeatClip& clip = result.database.clips[static_cast<std::size_t>(seg.clip)];
+    for (std::size_t k = 0; k < seg.music_beats.size(); ++k) {
+      const double music_t = music.beat_times_s[static_cast<std::size_t>(seg.music_beats[k])];
+      const double source_t = clip.beat_times_s[static_cast<std::size_t>(seg.source_beats[k])];
+      REQUIRE(std::abs(invert_time(result.segments[i].map, source_t) - music_t) <= 0.5 * result.motion.frame_time_s);
+    }
+  }
+  REQUIRE(result.worst_junction_ratio <= options.max_junction_acceleration_ratio);
+
+  // The same clips with the Daz rig given as the output: the cgspeed clips are retargeted onto it.
+  const ClipDatabase on_daz = select_usable_clips(inputs, &inputs[0].motion);
+  REQUIRE(on_daz.skeleton.names == daz.names);
+  REQUIRE(on_daz.clips.size() == 5);
+  REQUIRE(rig_usage_summary(on_daz) == "2 rigs, 3 retargeted onto the output skeleton");
+  // An output rig nothing maps onto: the clips of other rigs are skipped, naming what the output lacks.
+  const motion::Motion stick = inputs.back().motion;
+  std::vector<ClipInput> no_stick(inputs.begin(), inputs.end() - 1);
+  REQUIRE_THROWS_WITH(select_usable_clips(no_stick, &stick), Catch::Contains("no usable clips") &&
+                                                               Catch::Contains("maps onto the --skeleton file"));
+  std::vector<ClipInput> one_stick = inputs;
+  const ClipDatabase on_stick = select_usable_clips(one_stick, &stick);
+  REQUIRE(on_stick.clips.size() == 1);
+  REQUIRE(on_stick.warnings.size() == 5);
+  REQUIRE_THAT(on_stick.warnings.front(), Catch::Contains("daz_a.bvh") && Catch::Contains("in the output rig"));
 }

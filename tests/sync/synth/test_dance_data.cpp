@@ -61,12 +61,12 @@ Database annotate_copy(const fs::path& from, const std::string& suffix, const te
 
 // Dances to `music_path`, writes the BVH into `dir`, reads it back and checks the alignment on it.
 Outcome dance(const Database& db, const fs::path& music_path, const test::TempDir& dir,
-              const motion::Skeleton* skeleton = nullptr) {
+              const motion::Motion* rig = nullptr) {
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
   const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
   Outcome out;
   out.music_duration_s = analysis.duration_s;
-  out.result = synthesize_dance(load_clip_database(db.directory, db.index, skeleton), music);
+  out.result = synthesize_dance(load_clip_database(db.directory, db.index, rig), music);
   const fs::path written_path = dir / (music_path.stem().string() + ".bvh");
   motion::write_bvh(out.result.motion, written_path);
   const motion::Motion written = motion::read_bvh(written_path);
