@@ -110,9 +110,15 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }
-  if (db.clips.empty())
+  if (db.clips.empty()) {
+    // Name why (the first few skipped clips): the caller gets no database to print the warnings of.
+    std::string reasons;
+    const std::size_t shown = std::min<std::size_t>(db.warnings.size(), 3);
+    for (std::size_t k = 0; k < shown; ++k) reasons += "; " + db.warnings[k];
+    if (db.warnings.size() > shown) reasons += "; and " + std::to_string(db.warnings.size() - shown) + " more";
     throw Error("no usable clips: the database has no clip with at least 2 motion beats" +
-                std::string(rig_given ? " that maps onto the --skeleton file" : ""));
+                std::string(rig_given ? " that maps onto the --skeleton file" : "") + reasons);
+  }
   // The up axis of the animation, by vote over the usable clips (ties: the first clip's): many rigs stand
   // Y-up at rest and are turned Z-up by their root channels (the shared 22-joint refits), so the rest
   // pose's axis would turn segments about a horizontal axis and make the character climb. The body

@@ -1,5 +1,5 @@
-# Blender's own BVH importer reads what `cadence dance` writes: the bundled demo (on a copy of
-# examples/db, on the salsa clip's rig) is imported by headless Blender (import_bvh.py), which checks
+# Blender's own BVH importer reads what `cadence dance` writes: the bundled demo's dance (on a copy of
+# examples/db: clips of four rigs retargeted onto cmu_60_01's) is imported by headless Blender (import_bvh.py), which checks
 # the bones, one key per frame over the whole clip and the root's path against the file. Skipped with a
 # message when blender is not installed (scripts/setup.sh test installs Debian's blender).
 find_program(CADENCE_BLENDER NAMES blender)

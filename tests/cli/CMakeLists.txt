@@ -54,7 +54,7 @@ cadence_cli_test(beats_json_stdout 0 "\"beat_frames\": \\[.*\"tempo_bpm\": [0-9.
 cadence_cli_test(beats_bad_method 2 "error: beats: --method pca"
   beats --method pca ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
 cadence_cli_test(beats_missing_file 1 "error: [^\n]*no_such\\.bvh: cannot open" beats ${fixtures}/no_such.bvh)
-cadence_cli_test(annotate_examples 0 "failed 0 of 4 clips"
+cadence_cli_test(annotate_examples 0 "failed 0 of 6 clips"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${CMAKE_CURRENT_BINARY_DIR}/examples_index.json --jobs 2)
 cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh must not be a \\.bvh file"
   annotate ${PROJECT_SOURCE_DIR}/examples/db -o ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh)
@@ -85,6 +85,12 @@ cadence_cli_test(retarget_missing_to 2 "--to is required" retarget ${PROJECT_SOU
 cadence_cli_test(scene_missing_blender 1 "error: scene: --blender [^\n]*no_such_blender: not an executable file"
   scene --motion ${PROJECT_SOURCE_DIR}/examples/db/02_01.bvh --music ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav
   -o ${CMAKE_CURRENT_BINARY_DIR}/no_scene.blend --blender ${fixtures}/no_such_blender)
+# dance on a mixed-rig database: an output rig no clip maps onto skips every clip and exits 1 (no
+# usable clips), the error naming the first skipped clips and the joint roles missing.
+cadence_cli_test(dance_unmappable_rig 1 "error: no usable clips[^\n]*maps onto the --skeleton file; 02_01\\.bvh: skipped, [^\n]*do not map onto it: no joint for [^\n]*in the output rig[^\n]*and 3 more"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+  --index ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable_index.json --skeleton ${fixtures}/two_joint.bvh
+  -o ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable.bvh)
 cadence_cli_test(dance_blend_missing_blender 1 "error: dance: --blender [^\n]*no_such_blender: not an executable file"
   dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
   -o ${CMAKE_CURRENT_BINARY_DIR}/no_dance.bvh --blend ${CMAKE_CURRENT_BINARY_DIR}/no_dance.blend

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <array>
 #include <numbers>
@@ -421,12 +423,22 @@ TEST_CASE("a database of two rigs dances with clips of both on the output rig; a
     }
   }
   REQUIRE(result.worst_junction_ratio <= options.max_junction_acceleration_ratio);
+  // The plan JSON names each usable clip's source rig.
+  const nlohmann::json plan = nlohmann::json::parse(dance_plan_json(result, music, PlanJsonContext{}));
+  REQUIRE(plan["usable_clip_rigs"].size() == 5);
+  REQUIRE(plan["usable_clip_rigs"][0]["retargeted"] == false);
+  REQUIRE_THAT(plan["usable_clip_rigs"][1]["rig"].get<std::string>(), Catch::Contains("21-joint daz rig of daz_a.bvh"));
+  REQUIRE(plan["usable_clip_rigs"][1]["retargeted"] == true);
 
   // The same clips with the Daz rig given as the output: the cgspeed clips are retargeted onto it.
   const ClipDatabase on_daz = select_usable_clips(inputs, &inputs[0].motion);
   REQUIRE(on_daz.skeleton.names == daz.names);
   REQUIRE(on_daz.clips.size() == 5);
   REQUIRE(rig_usage_summary(on_daz) == "2 rigs, 3 retargeted onto the output skeleton");
+  // A given rig's first clip of the same joint names leads too, whatever the input order.
+  const ClipDatabase given_cgspeed = select_usable_clips(inputs, &inputs[3].motion);
+  REQUIRE(given_cgspeed.clips.front().name == "cgspeed_0.bvh");
+  REQUIRE(given_cgspeed.skeleton_choice.empty());
   // An output rig nothing maps onto: the clips of other rigs are skipped, naming what the output lacks.
   const motion::Motion stick = inputs.back().motion;
   std::vector<ClipInput> no_stick(inputs.begin(), inputs.end() - 1);

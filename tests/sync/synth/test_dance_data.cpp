@@ -61,12 +61,12 @@ Database annotate_copy(const fs::path& from, const std::string& suffix, const te
 
 // Dances to `music_path`, writes the BVH into `dir`, reads it back and checks the alignment on it.
 Outcome dance(const Database& db, const fs::path& music_path, const test::TempDir& dir,
-              const motion::Motion* rig = nullptr) {
+              const motion::Motion* rig = nullptr, const DanceOptions& dance_options = {}) {
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
   const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
   Outcome out;
   out.music_duration_s = analysis.duration_s;
-  out.result = synthesize_dance(load_clip_database(db.directory, db.index, rig), music);
+  out.result = synthesize_dance(load_clip_database(db.directory, db.index, rig), music, dance_options);
   const fs::path written_path = dir / (music_path.stem().string() + ".bvh");
   motion::write_bvh(out.result.motion, written_path);
   const motion::Motion written = motion::read_bvh(written_path);
@@ -171,14 +171,29 @@ TEST_CASE("dance on every shared song keeps the hard bounds", "[sync][dance][sha
   WARN(table.str());
 }
 
-// The bundled demo as examples/demo.sh runs it, without --skeleton: the rig whose clips hold the most
-// motion beats (the salsa clip cmu_60_01's) is chosen, the other three clips (other rigs) are skipped.
+// The bundled demo as examples/demo.sh runs it: the clips of four rigs (CMU cgspeed, cgspeed 3ds Max, CMU
+// ASF, salsa Daz) retargeted onto cmu_60_01's skeleton, with --variety 0.6.
 TEST_CASE("dance on the bundled example database and music meets the alignment targets", "[sync][dance][example]") {
   test::TempDir dir;
   const Database db = annotate_copy(test::source_dir() / "examples" / "db", ".bvh", dir);
-  const Outcome o = dance(db, test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir);
+  const motion::Motion rig = motion::read_bvh(test::source_dir() / "examples" / "db" / "cmu_60_01.bvh");
+  DanceOptions options;
+  options.plan.variety = 0.6;
+  const Outcome o = dance(db, test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir, &rig, options);
   WARN("bundled example: " << alignment_summary(o.check));
-  REQUIRE_THAT(o.result.database.skeleton_choice, Catch::Contains("cmu_60_01.bvh"));
-  REQUIRE(o.result.database.warnings.size() == 3);  // 02_01, 05_06, 131_01: other rigs
+  const ClipDatabase& database = o.result.database;
+  REQUIRE(database.warnings.empty());  // every clip maps
+  REQUIRE(database.clips.size() == 6);
+  REQUIRE(database.rigs.size() == 4);
+  REQUIRE(database.clips.front().name == "cmu_60_01.bvh");  // the output rig's clip: its 60 fps
+  REQUIRE(o.result.motion.frame_time_s == Approx(1.0 / 60.0).epsilon(1e-4));
+  std::set<int> rigs;
+  bool salsa = false;
+  for (const PlanSegment& seg : o.result.plan.segments) {
+    rigs.insert(database.clip_rigs[static_cast<std::size_t>(seg.clip)]);
+    salsa = salsa || database.clips[static_cast<std::size_t>(seg.clip)].name.find("_scaled") != std::string::npos;
+  }
+  REQUIRE(rigs.size() >= 2);
+  REQUIRE(salsa);
   require_targets(o);
 }
