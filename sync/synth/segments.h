@@ -3,7 +3,8 @@
 //
 // Clips whose joint names are the output skeleton's (same set of names, any order, any rotation order)
 // are usable; their rotations are copied by joint name (converted between Euler orders through
-// quaternions), the root's position channels by axis. Others are not usable (the caller warns).
+// quaternions), the root's position channels by axis. Clips of other rigs are retargeted onto the output
+// skeleton before they get here (dance.h select_usable_clips, motion/retarget.h) or skipped.
 //
 // Beat features (Kim, Park & Shin 2003, section 4.2 compare joint positions and velocities at the
 // candidate transition): at each motion beat, every FK point (joints and End Sites) relative to the
