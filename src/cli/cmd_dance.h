@@ -2,7 +2,8 @@
 //                [--max-speed-change 0.25] [--variety X] [--skeleton FILE.bvh] [--blend-window-s 0.3] [--blend-window-beats 0.75]
 //                [--index FILE] [--report REPORT.html] [--blend OUT.blend [--blender PATH]]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
-// stale), plans, warps
+// stale), loads its clips onto one output skeleton (--skeleton's, or the rig holding the most motion
+// beats; clips of other rigs retargeted, unmappable ones skipped: sync/io/clip_database.h), plans, warps
 // and blends clips so motion beats land on the music's beats (sync/synth/dance.h), writes the BVH and the plan
 // JSON (default OUT with extension .plan.json) atomically, re-detects motion beats on the written BVH
 // (sync/eval/alignment.h) and prints a summary; --blend also writes the ready Blender scene of the
@@ -26,7 +27,7 @@ struct DanceCliOptions {
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
   double variety = 0.0;          // planner cost per second of re-used source material (sync/synth/plan.h)
-  std::string skeleton;          // empty: the rig whose usable clips hold the most motion beats
+  std::string skeleton;          // output rig; empty: the rig whose usable clips hold the most motion beats
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods
   std::string report;            // optional HTML alignment report (sync/preview/report.h), as `cadence report`
