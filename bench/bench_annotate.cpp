@@ -153,6 +153,7 @@ int main(int argc, char** argv) {
     else if (arg == "--annotate-only") annotate_only = true;
     else dir = arg;
   }
+  cm::retain_freed_memory();  // as `cadence annotate` does, for every part below
   if (dir.empty()) {
     const fs::path shared = fs::path(CADENCE_SOURCE_DIR) / ".." / "shared" / "data" / "bvh";
     dir = fs::is_directory(shared) ? shared : fs::path(CADENCE_SOURCE_DIR) / "examples" / "db";

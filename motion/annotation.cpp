@@ -17,6 +17,9 @@
 #include <thread>
 
 #include <fcntl.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -255,7 +258,7 @@ const ClipAnnotation* MotionIndex::find(const std::string& relative_path) const 
   return nullptr;
 }
 
-ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats) {
+ClipAnnotation describe_clip(const Motion& motion, MotionBeats beats) {
   ClipAnnotation clip;
   clip.joint_names = motion.skeleton.names;
   clip.skeleton_signature = skeleton_signature(motion.skeleton);
@@ -263,8 +266,11 @@ ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats) {
   clip.frame_time_s = motion.frame_time_s;
   clip.frames = motion.frame_count();
   clip.duration_s = motion.duration_s();
-  clip.beats = beats;
+  clip.beats = std::move(beats);
+  // Per-frame arrays the index does not store: an in-memory index then holds per clip what its JSON
+  // holds, not a value per frame.
   clip.beats.curve.resize(0);
+  clip.beats.frame_windows_s.resize(0);
   return clip;
 }
 
@@ -377,6 +383,15 @@ ClipAnnotation annotate_text(std::string_view text, const std::string& name, con
   }
   clip.content_hash = std::move(hash);
   return clip;
+}
+
+void retain_freed_memory() {
+#if defined(__GLIBC__)
+  // glibc's largest mmap threshold on 64-bit (DEFAULT_MMAP_THRESHOLD_MAX); setting it also stops the
+  // dynamic threshold, and the trim threshold bounds what the heap keeps unused.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
+#endif
 }
 
 int shard_of(const std::string& relative_path, int shard_count) {

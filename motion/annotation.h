@@ -45,7 +45,8 @@ struct ClipAnnotation {
   double frame_time_s = 0.0;
   int frames = 0;
   double duration_s = 0.0;
-  MotionBeats beats;                     // everything but `curve` (left empty in the index)
+  MotionBeats beats;                     // everything but the per-frame `curve` and `frame_windows_s`
+                                         // (left empty, as in the index)
 };
 
 // A part of an index made by one shard of a job array: the clips whose path falls in shard `index` of
@@ -94,9 +95,9 @@ void save_index(const MotionIndex& index, const std::filesystem::path& path);
 // Throws ParameterError only for bad options.
 ClipAnnotation annotate_text(std::string_view text, const std::string& name, const MotionBeatOptions& options);
 
-// The annotation of a clip already read and analysed (skeleton, frames, beats without the curve);
-// path, size, mtime and content hash are left to the caller.
-ClipAnnotation describe_clip(const Motion& motion, const MotionBeats& beats);
+// The annotation of a clip already read and analysed (skeleton, frames, beats without the per-frame
+// arrays; pass a temporary to move it in); path, size, mtime and content hash are left to the caller.
+ClipAnnotation describe_clip(const Motion& motion, MotionBeats beats);
 
 // One clip as a JSON object, with the keys of the index (e.g. for `cadence beats --json`).
 std::string clip_to_json_text(const ClipAnnotation& clip);
@@ -139,6 +140,14 @@ struct AnnotateResult {
 // files are annotated and the index records the shard (a part for merge_index_parts). Throws IoError if `directory` is not a readable directory, ParameterError for bad options (including
 // a shard outside 0 <= shard_index < shard_count).
 AnnotateResult annotate_directory(const std::filesystem::path& directory, const AnnotateOptions& options = {});
+
+// Process-wide allocator setting for a program that annotates many files: the C library keeps freed
+// memory for re-use (up to 32 MB blocks through its heap, no trimming below 256 MB) instead of handing
+// each clip's working arrays (0.1-1 MB per array) back to the kernel and faulting them in again,
+// zero-filled, for the next clip. The heap then stays at the largest clip's working set per thread
+// (independent of the number of files). glibc only (mallopt); a no-op elsewhere. Call once before
+// starting threads; `cadence annotate` and bench_annotate do.
+void retain_freed_memory();
 
 // The shard (0 .. shard_count - 1) a clip belongs to: XXH3-64 of its relative path ('/' separators)
 // modulo shard_count. It depends on the path alone, so adding or removing files moves no other file

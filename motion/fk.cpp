@@ -332,14 +332,21 @@ PointMatrix forward_kinematics(const Motion& motion, const FkOptions& options) {
   PointMatrix out(frames, 3 * points);
   if (frames == 0 || motion.skeleton.joint_count() == 0) return out;
   // Channels that never change (unanimated fingers, toes, zeroed axes) take their sin/cos once.
+  // The columns still constant are kept in a list that shrinks as frames are read: after a frame or two
+  // only the truly constant ones are compared.
   const int columns = static_cast<int>(motion.channels.cols());
-  std::vector<bool> constant(static_cast<std::size_t>(columns), true);
   const double* first_row = motion.channels.row(0).data();
-  for (int f = 1; f < frames; ++f) {
+  std::vector<int> still(static_cast<std::size_t>(columns));
+  for (int c = 0; c < columns; ++c) still[static_cast<std::size_t>(c)] = c;
+  for (int f = 1; f < frames && !still.empty(); ++f) {
     const double* row = motion.channels.row(f).data();
-    for (int c = 0; c < columns; ++c)
-      if (row[c] != first_row[c]) constant[static_cast<std::size_t>(c)] = false;
+    std::size_t kept = 0;
+    for (const int c : still)
+      if (row[c] == first_row[c]) still[kept++] = c;
+    still.resize(kept);
   }
+  std::vector<bool> constant(static_cast<std::size_t>(columns), false);
+  for (const int c : still) constant[static_cast<std::size_t>(c)] = true;
   FkPlan plan;
   build_plan(motion.skeleton, plan, first_row, constant);
   LanePlan lanes;
@@ -376,15 +383,34 @@ Axis guess_world_up_axis(const Motion& motion) {
   const std::vector<int> part = torso_and_legs(skeleton);
   FkOptions options;
   options.include_end_sites = false;
-  std::vector<double> xyz(3 * static_cast<std::size_t>(joints));
+  // The sampled frames' points, four frames per run_plan_lanes call (bit-identical to run_plan).
+  const std::size_t stride = 3 * static_cast<std::size_t>(joints);
+  std::vector<double> sampled(stride * static_cast<std::size_t>(samples));
   FkPlan plan;
   build_plan(skeleton, plan);
+  LanePlan lanes;
+  build_lanes(plan, lanes);
+  auto sample_frame = [&](int s) {
+    return samples == 1 ? 0 : static_cast<int>(static_cast<long>(s) * (frames - 1) / (samples - 1));
+  };
+  int s0 = 0;
+  for (; s0 + kLanes <= samples; s0 += kLanes) {
+    const double* rows[kLanes];
+    double* outs[kLanes];
+    for (int lane = 0; lane < kLanes; ++lane) {
+      rows[lane] = motion.channels.row(sample_frame(s0 + lane)).data();
+      outs[lane] = sampled.data() + stride * static_cast<std::size_t>(s0 + lane);
+    }
+    run_plan_lanes(skeleton, plan, lanes, rows, options, outs);
+  }
+  for (; s0 < samples; ++s0)
+    run_plan(skeleton, plan, motion.channels.row(sample_frame(s0)).data(), options,
+             sampled.data() + stride * static_cast<std::size_t>(s0));
   Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> extents;
   bool split = false;
   for (int s = 0; s < samples; ++s) {
-    const int f = samples == 1 ? 0 : static_cast<int>(static_cast<long>(s) * (frames - 1) / (samples - 1));
-    run_plan(skeleton, plan, motion.channels.row(f).data(), options, xyz.data());
+    const double* xyz = sampled.data() + stride * static_cast<std::size_t>(s);
     Eigen::Vector3d torso = Eigen::Vector3d::Zero(), legs = Eigen::Vector3d::Zero();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     int torso_n = 0, legs_n = 0;

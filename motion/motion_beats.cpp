@@ -226,19 +226,44 @@ typedef double Packet __attribute__((vector_size(kPacket * sizeof(double))));
 }
 
 // w = S2 v for K columns of v and w (length ld each), S2 symmetric (ld x r, column-major): w(:, j) is
-// the sum over i of S2(:, i) v(i, j), summed in i order. One block of kPacket rows at a time with its
-// K partial results held in registers, so S2 is read once per block and w written once.
+// the sum over i of S2(:, i) v(i, j), summed in i order. B blocks of kPacket rows at a time with their
+// B * K partial results held in registers: the B * K sums are independent, so the additions overlap
+// instead of waiting on one another (each sum is still one chain in i order: the same bits).
+template <int K, int B>
+[[gnu::always_inline]] inline void symmetric_blocks(const double* s2, int r, int ld, const double* v, double* w, int e) {
+  Packet acc[B][K], col;
+  for (int b = 0; b < B; ++b)
+    for (int j = 0; j < K; ++j) acc[b][j] = Packet{0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < r; ++i) {
+    const double* column = s2 + static_cast<std::size_t>(ld) * i + e;
+    double vi[K];
+    for (int j = 0; j < K; ++j) vi[j] = v[ld * j + i];
+    for (int b = 0; b < B; ++b) {
+      load(col, column + kPacket * b);
+      for (int j = 0; j < K; ++j) acc[b][j] += col * vi[j];
+    }
+  }
+  for (int b = 0; b < B; ++b)
+    for (int j = 0; j < K; ++j) store(w + ld * j + e + kPacket * b, acc[b][j]);
+}
+
+// The last `blocks` (< B) blocks of rows from row e.
+template <int K, int B>
+[[gnu::always_inline]] inline void symmetric_tail(const double* s2, int r, int ld, const double* v, double* w, int e,
+                                                  int blocks) {
+  if constexpr (B > 1) {
+    if (blocks == B - 1) symmetric_blocks<K, B - 1>(s2, r, ld, v, w, e);
+    else symmetric_tail<K, B - 1>(s2, r, ld, v, w, e, blocks);
+  }
+}
+
+// About 12 accumulators: with the K broadcast values and one column they fill AVX2's 16 registers.
 template <int K>
 [[gnu::always_inline]] inline void symmetric_times(const double* s2, int r, int ld, const double* v, double* w) {
-  for (int e = 0; e < ld; e += kPacket) {
-    Packet acc[K], col;
-    for (int j = 0; j < K; ++j) acc[j] = Packet{0.0, 0.0, 0.0, 0.0};
-    for (int i = 0; i < r; ++i) {
-      load(col, s2 + static_cast<std::size_t>(ld) * i + e);
-      for (int j = 0; j < K; ++j) acc[j] += col * v[ld * j + i];
-    }
-    for (int j = 0; j < K; ++j) store(w + ld * j + e, acc[j]);
-  }
+  constexpr int kBlocks = 12 / K;
+  int e = 0;
+  for (; e + kBlocks * kPacket <= ld; e += kBlocks * kPacket) symmetric_blocks<K, kBlocks>(s2, r, ld, v, w, e);
+  symmetric_tail<K, kBlocks>(s2, r, ld, v, w, e, (ld - e) / kPacket);
 }
 
 // The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the

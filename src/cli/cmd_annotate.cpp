@@ -120,6 +120,7 @@ int run_annotate(const AnnotateCliOptions& options) {
   // the temporary file only replaces the old index once complete.
   std::vector<std::string> failures;
   motion::AnnotateResult result;
+  motion::retain_freed_memory();  // no page faults per clip for its freed and re-allocated arrays
   write_file_atomically(output, [&](std::ostream& out) {
     motion::IndexWriter writer{out};
     o.on_clip = [&](const motion::ClipAnnotation& clip) {
