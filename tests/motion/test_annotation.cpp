@@ -96,7 +96,9 @@ TEST_CASE("annotate a directory: clips, a failure, JSON round trip, parallel equ
   CHECK(walk.size_bytes == fs::file_size(dir / "walk.bvh"));
   CHECK(walk.beats.tempo_bpm == Approx(100.0).epsilon(0.02));
   CHECK(one.index.clips[1].beats.tempo_bpm == Approx(160.0).epsilon(0.02));
-  CHECK(walk.beats.curve.size() == 0);
+  CHECK(walk.beats.curve.size() == 0);  // the per-frame arrays are not kept (nor written to the index)
+  CHECK(walk.beats.frame_windows_s.size() == 0);
+  CHECK(walk.beats.window_s > 0.0);
   CHECK(walk.skeleton_signature == one.index.clips[1].skeleton_signature);  // same rig
   CHECK(walk.content_hash != one.index.clips[1].content_hash);
 

@@ -166,6 +166,9 @@ TEST_CASE("FK with clip-constant rotations (zero and non-zero) equals the per-fr
   m.channels.col(leg[1]).setConstant(-2.0);
   m.channels.col(leg[0]).setZero();
   m.channels.col(leg[2]).setZero();          // a joint whose rotations are all constant
+  const auto root = rotation_columns(s, 0);
+  m.channels.col(root[1]).setConstant(0.3);  // constant but in the last frame
+  m.channels(frames - 1, root[1]) = 0.31;
   const PointMatrix p = forward_kinematics(m);
   std::vector<double> out(3 * static_cast<std::size_t>(fk_point_count(s)));
   for (int f = 0; f < frames; ++f) {
@@ -220,4 +223,11 @@ TEST_CASE("world up axis follows the root rotation, rest up axis does not", "[mo
   Motion empty = m;
   empty.channels.resize(0, m.channels.cols());
   CHECK(guess_world_up_axis(empty) == Axis::Y);
+  // Enough frames for the sampled frames to go through FK four at a time, and a remainder.
+  Motion many = m;
+  many.channels.resize(9, m.channels.cols());
+  for (int f = 0; f < 9; ++f) many.channels.row(f) = m.channels.row(f % 3);
+  CHECK(guess_world_up_axis(many) == Axis::Z);
+  many.channels.col(5).setZero();
+  CHECK(guess_world_up_axis(many) == Axis::Y);
 }
