@@ -272,7 +272,8 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
   const int n = static_cast<int>(zt.cols());
   const int ld = static_cast<int>(zt.rows());
   const double* frames = zt.data();
-  MatrixXd curves = MatrixXd::Zero(n, k);
+  MatrixXd curves(n, k);  // row 0 is zero; the frame loop writes every later row
+  curves.row(0).setZero();
   // Sum and sum of z z^T over the window (both triangles kept, so S2 v is a column sweep). Plain
   // loops over padded columns: at r <= ~30 the set-up cost of Eigen's blocked products dominates.
   std::vector<double> s2(static_cast<std::size_t>(ld) * r, 0.0), s1(ld, 0.0), mean(ld, 0.0);
@@ -392,10 +393,14 @@ std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame
   if (n > lag + 1) {
     PeriodSums sums;
     sums.m = n - lag;
-    sums.p1 = PeriodSums::RowMajor::Zero(n + 1, r);
-    sums.p2 = VectorXd::Zero(n + 1);
-    sums.q1 = PeriodSums::RowMajor::Zero(sums.m + 1, r);
-    sums.q2 = VectorXd::Zero(sums.m + 1);
+    // Row / element 0 is the empty sum; the loop below writes every later one.
+    sums.p1.resize(n + 1, r);
+    sums.p2.resize(n + 1);
+    sums.q1.resize(sums.m + 1, r);
+    sums.q2.resize(sums.m + 1);
+    sums.p1.row(0).setZero();
+    sums.q1.row(0).setZero();
+    sums.p2[0] = sums.q2[0] = 0.0;
     const double lag_s = lag * frame_time_s;
     const PeriodSums::RowMajor zd = z.cast<double>();
     Eigen::RowVectorXd u(r);
@@ -793,8 +798,9 @@ MatrixXd principal_curves(const Eigen::MatrixXf& centred_f, double frame_time_s,
   beats.frame_windows_s.resize(n);
   for (int t = 0; t < n; ++t)
     beats.frame_windows_s[t] = 2.0 * frames_to_seconds(halves[static_cast<std::size_t>(t)], frame_time_s);
-  MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
+  MatrixXd zt(padded_length(r), n);
   zt.topRows(r) = z.transpose().cast<double>();
+  zt.bottomRows(zt.rows() - r).setZero();
   return stpca_curves(zt, r, k, halves);
 }
 
