@@ -7,10 +7,11 @@
 //     streamed to a temporary file), 1 and 2 threads: wall, CPU, frames/s, and the 1 -> 2 thread ratio.
 // Wall figures depend on what else the machine runs; CPU time per stage does not (much).
 //
-//   bench_annotate [--repeats N] [--skip-stages] [--annotate-only] [DIR]
+//   bench_annotate [--repeats N] [--skip-stages] [--annotate-only [--in-memory]] [DIR]
 // DIR: the database (bench/make_bench_db writes one; default ../shared/data/bvh beside the repository,
 // else examples/db). --annotate-only runs part 3 with 2 threads once, so the peak RSS printed is that of
-// annotate alone (the figure docs/annotate-performance.md quotes for 200 and 2000 files).
+// annotate alone (the figure docs/annotate-performance.md quotes for 200 and 2000 files); with
+// --in-memory, of annotate_directory returning every clip instead of streaming them.
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -121,15 +122,16 @@ Run read_and_parse(const std::vector<fs::path>& files, int jobs) {
   return {wall_seconds() - t0, process_cpu_seconds() - c0};
 }
 
-// As `cadence annotate` does it: the index streamed to its file as the clips finish.
-Run annotate_once(const fs::path& dir, int jobs) {
+// As `cadence annotate` does it: the index streamed to its file as the clips finish; or, in_memory,
+// as `cadence dance` does: annotate_directory returns every clip.
+Run annotate_once(const fs::path& dir, int jobs, bool in_memory = false) {
   cm::AnnotateOptions o;
   o.jobs = jobs;
   const fs::path out = fs::temp_directory_path() / ("cadence-bench-annotate-" + std::to_string(::getpid()) + ".json");
   const double t0 = wall_seconds(), c0 = process_cpu_seconds();
   std::ofstream file(out, std::ios::binary);
   cm::IndexWriter writer{file};
-  o.on_clip = [&](const cm::ClipAnnotation& clip) { writer.add(clip); };
+  if (!in_memory) o.on_clip = [&](const cm::ClipAnnotation& clip) { writer.add(clip); };
   const cm::AnnotateResult result = cm::annotate_directory(dir, o);
   writer.finish(result.index);
   file.close();
@@ -144,13 +146,14 @@ Run annotate_once(const fs::path& dir, int jobs) {
 
 int main(int argc, char** argv) {
   int repeats = 3;
-  bool skip_stages = false, annotate_only = false;
+  bool skip_stages = false, annotate_only = false, in_memory = false;
   fs::path dir;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--repeats" && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
     else if (arg == "--skip-stages") skip_stages = true;
     else if (arg == "--annotate-only") annotate_only = true;
+    else if (arg == "--in-memory") in_memory = true;
     else dir = arg;
   }
   cm::retain_freed_memory();  // as `cadence annotate` does, for every part below
@@ -164,9 +167,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (annotate_only) {
-    const Run r = annotate_once(dir, 2);
-    std::printf("annotate_directory, 2 jobs, %zu files: %.2f s wall, %.2f s CPU, peak RSS %.1f MB\n", files.size(),
-                r.wall, r.cpu, peak_rss_mb());
+    const Run r = annotate_once(dir, 2, in_memory);
+    std::printf("annotate_directory%s, 2 jobs, %zu files: %.2f s wall, %.2f s CPU, peak RSS %.1f MB\n",
+                in_memory ? " (in memory)" : "", files.size(), r.wall, r.cpu, peak_rss_mb());
     return 0;
   }
 
