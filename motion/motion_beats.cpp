@@ -226,19 +226,44 @@ typedef double Packet __attribute__((vector_size(kPacket * sizeof(double))));
 }
 
 // w = S2 v for K columns of v and w (length ld each), S2 symmetric (ld x r, column-major): w(:, j) is
-// the sum over i of S2(:, i) v(i, j), summed in i order. One block of kPacket rows at a time with its
-// K partial results held in registers, so S2 is read once per block and w written once.
+// the sum over i of S2(:, i) v(i, j), summed in i order. B blocks of kPacket rows at a time with their
+// B * K partial results held in registers: the B * K sums are independent, so the additions overlap
+// instead of waiting on one another (each sum is still one chain in i order: the same bits).
+template <int K, int B>
+[[gnu::always_inline]] inline void symmetric_blocks(const double* s2, int r, int ld, const double* v, double* w, int e) {
+  Packet acc[B][K], col;
+  for (int b = 0; b < B; ++b)
+    for (int j = 0; j < K; ++j) acc[b][j] = Packet{0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < r; ++i) {
+    const double* column = s2 + static_cast<std::size_t>(ld) * i + e;
+    double vi[K];
+    for (int j = 0; j < K; ++j) vi[j] = v[ld * j + i];
+    for (int b = 0; b < B; ++b) {
+      load(col, column + kPacket * b);
+      for (int j = 0; j < K; ++j) acc[b][j] += col * vi[j];
+    }
+  }
+  for (int b = 0; b < B; ++b)
+    for (int j = 0; j < K; ++j) store(w + ld * j + e + kPacket * b, acc[b][j]);
+}
+
+// The last `blocks` (< B) blocks of rows from row e.
+template <int K, int B>
+[[gnu::always_inline]] inline void symmetric_tail(const double* s2, int r, int ld, const double* v, double* w, int e,
+                                                  int blocks) {
+  if constexpr (B > 1) {
+    if (blocks == B - 1) symmetric_blocks<K, B - 1>(s2, r, ld, v, w, e);
+    else symmetric_tail<K, B - 1>(s2, r, ld, v, w, e, blocks);
+  }
+}
+
+// About 12 accumulators: with the K broadcast values and one column they fill AVX2's 16 registers.
 template <int K>
 [[gnu::always_inline]] inline void symmetric_times(const double* s2, int r, int ld, const double* v, double* w) {
-  for (int e = 0; e < ld; e += kPacket) {
-    Packet acc[K], col;
-    for (int j = 0; j < K; ++j) acc[j] = Packet{0.0, 0.0, 0.0, 0.0};
-    for (int i = 0; i < r; ++i) {
-      load(col, s2 + static_cast<std::size_t>(ld) * i + e);
-      for (int j = 0; j < K; ++j) acc[j] += col * v[ld * j + i];
-    }
-    for (int j = 0; j < K; ++j) store(w + ld * j + e, acc[j]);
-  }
+  constexpr int kBlocks = 12 / K;
+  int e = 0;
+  for (; e + kBlocks * kPacket <= ld; e += kBlocks * kPacket) symmetric_blocks<K, kBlocks>(s2, r, ld, v, w, e);
+  symmetric_tail<K, kBlocks>(s2, r, ld, v, w, e, (ld - e) / kPacket);
 }
 
 // The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the
@@ -247,7 +272,8 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
   const int n = static_cast<int>(zt.cols());
   const int ld = static_cast<int>(zt.rows());
   const double* frames = zt.data();
-  MatrixXd curves = MatrixXd::Zero(n, k);
+  MatrixXd curves(n, k);  // row 0 is zero; the frame loop writes every later row
+  curves.row(0).setZero();
   // Sum and sum of z z^T over the window (both triangles kept, so S2 v is a column sweep). Plain
   // loops over padded columns: at r <= ~30 the set-up cost of Eigen's blocked products dominates.
   std::vector<double> s2(static_cast<std::size_t>(ld) * r, 0.0), s1(ld, 0.0), mean(ld, 0.0);
@@ -367,10 +393,14 @@ std::vector<double> automatic_half_widths(const Eigen::MatrixXf& z, double frame
   if (n > lag + 1) {
     PeriodSums sums;
     sums.m = n - lag;
-    sums.p1 = PeriodSums::RowMajor::Zero(n + 1, r);
-    sums.p2 = VectorXd::Zero(n + 1);
-    sums.q1 = PeriodSums::RowMajor::Zero(sums.m + 1, r);
-    sums.q2 = VectorXd::Zero(sums.m + 1);
+    // Row / element 0 is the empty sum; the loop below writes every later one.
+    sums.p1.resize(n + 1, r);
+    sums.p2.resize(n + 1);
+    sums.q1.resize(sums.m + 1, r);
+    sums.q2.resize(sums.m + 1);
+    sums.p1.row(0).setZero();
+    sums.q1.row(0).setZero();
+    sums.p2[0] = sums.q2[0] = 0.0;
     const double lag_s = lag * frame_time_s;
     const PeriodSums::RowMajor zd = z.cast<double>();
     Eigen::RowVectorXd u(r);
@@ -768,8 +798,9 @@ MatrixXd principal_curves(const Eigen::MatrixXf& centred_f, double frame_time_s,
   beats.frame_windows_s.resize(n);
   for (int t = 0; t < n; ++t)
     beats.frame_windows_s[t] = 2.0 * frames_to_seconds(halves[static_cast<std::size_t>(t)], frame_time_s);
-  MatrixXd zt = MatrixXd::Zero(padded_length(r), n);
+  MatrixXd zt(padded_length(r), n);
   zt.topRows(r) = z.transpose().cast<double>();
+  zt.bottomRows(zt.rows() - r).setZero();
   return stpca_curves(zt, r, k, halves);
 }
 
