@@ -13,6 +13,9 @@ option(CADENCE_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF
 option(CADENCE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(CADENCE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(CADENCE_BUILD_TESTS "Build the test executables" ${PROJECT_IS_TOP_LEVEL})
+option(CADENCE_BUILD_BENCH "Build the benchmark programs (bench/)" ${PROJECT_IS_TOP_LEVEL})
+option(CADENCE_HEADER_CHECK "With the tests: compile each public header on its own (cadence_header_check)"
+       ON)
 
 include(GNUInstallDirs)
 include(cmake/CadencePublicHeaders.cmake)
@@ -40,13 +43,17 @@ add_subdirectory(motion)
 add_subdirectory(audio)
 add_subdirectory(sync)
 add_subdirectory(src/cli)
-add_subdirectory(bench)
+if(CADENCE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(CADENCE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
 if(CADENCE_BUILD_TESTS)
-  cadence_check_public_headers()  # target cadence_header_check: each public header compiles on its own
+  if(CADENCE_HEADER_CHECK)
+    cadence_check_public_headers()  # target cadence_header_check: each public header compiles on its own
+  endif()
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -32,6 +32,10 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+stage() {  # stage TEXT: prints the stage's name and the seconds since the script started
+  echo "== $* (${SECONDS} s)"
+}
+
 build() {  # build DIR [cmake args...]: configures DIR with the args, builds all of it
   local dir="$1"; shift
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
@@ -47,21 +51,26 @@ case "$mode" in
     bash examples/demo.sh build/cadence
     ;;
   test)
-    echo "== release build (warnings are errors)"
+    stage "release build (warnings are errors)"
     build build -DCADENCE_WERROR=ON -DCADENCE_BUILD_TESTS=ON
-    echo "== sanitizer build (ASan + UBSan)"
-    build build-asan -DCADENCE_WERROR=ON -DCADENCE_BUILD_TESTS=ON -DCADENCE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-    echo "== tests under ASan + UBSan"
+    stage "sanitizer build (ASan + UBSan)"
+    # The benchmarks and the header check are compiled (warnings as errors) by the release build and
+    # run no tests, so the sanitizer build leaves them out. -O1 with line tables only (-g1) is the
+    # usual sanitizer setting: reports keep file:line, and it compiles several times faster than -O2 -g.
+    build build-asan -DCADENCE_WERROR=ON -DCADENCE_BUILD_TESTS=ON -DCADENCE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCADENCE_BUILD_BENCH=OFF -DCADENCE_HEADER_CHECK=OFF
+    stage "tests under ASan + UBSan"
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
        ctest --output-on-failure -j "$jobs" -LE slow)
-    echo "== fuzzing read_bvh and the audio path with libFuzzer (bounded)"
+    stage "fuzzing read_bvh and the audio path with libFuzzer (bounded)"
     CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCADENCE_FUZZ=ON \
       -DCADENCE_BUILD_TESTS=OFF >/dev/null
     cmake --build build-fuzz -j "$jobs" --target fuzz_bvh fuzz_audio
     bash fuzz/run.sh build-fuzz/fuzz/fuzz_bvh "${CADENCE_FUZZ_SECONDS:-60}"
     bash fuzz/run.sh build-fuzz/fuzz/fuzz_audio "${CADENCE_FUZZ_AUDIO_SECONDS:-45}"
-    echo "== tests (release build)"
+    stage "tests (release build)"
     (cd build && ctest --output-on-failure -j "$jobs")
+    stage "done"
     ;;
   *)
     echo "usage: scripts/setup.sh demo|test" >&2
