@@ -568,6 +568,42 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
   return html;
 }
 
+namespace {
+
+// measure_skating_figures and mean_facing on points already computed (forward_kinematics with its
+// default options) and the rig's legs (motion::find_legs).
+SkatingFigures skating_figures_of_points(const motion::Motion& motion, const motion::PointMatrix& points,
+                                         const std::vector<motion::LegChain>& legs, motion::Axis up) {
+  SkatingFigures out;
+  if (legs.size() != 2 || motion.frame_count() == 0) return out;
+  const double scale = motion::metres_per_unit(motion.skeleton, legs);
+  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale);
+  out.ratio = ratio.ratio;
+  out.contact_frames = 0.0;
+  for (std::size_t n : ratio.contact_frames) out.contact_frames += static_cast<double>(n);
+  out.pfc = motion::measure_pfc(points, motion.frame_time_s, 0, legs, up, scale);
+  return out;
+}
+
+Eigen::Vector3d facing_of_points(const motion::Motion& motion, const motion::PointMatrix& points,
+                                 const std::vector<motion::LegChain>& legs, motion::Axis up) {
+  if (legs.size() != 2 || motion.frame_count() == 0) return Eigen::Vector3d::Zero();
+  const int u = static_cast<int>(up);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (Eigen::Index f = 0; f < points.rows(); ++f)
+    for (const motion::LegChain& leg : legs) {
+      Eigen::Vector3d d = (points.block<1, 3>(f, 3 * leg.toe_point) - points.block<1, 3>(f, 3 * leg.ankle)).transpose();
+      d[u] = 0.0;
+      const double length = d.norm();
+      if (length > 0.0) sum += d / length;
+    }
+  // Below a thousandth of the samples: the feet point every way (or straight down), no heading.
+  if (!(sum.norm() > 1e-3 * static_cast<double>(2 * points.rows()))) return Eigen::Vector3d::Zero();
+  return sum.normalized();
+}
+
+}  // namespace
+
 ReportInput make_report_input(const motion::Motion& motion, const motion::MotionBeats& beats,
                               const motion::MotionBeats* velocity_beats, const audio::MusicAnalysis* music) {
   ReportInput in;
@@ -583,9 +619,9 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   in.body_height = motion::rest_height(sk, rest_up);
   if (!(in.body_height > 0.0)) in.body_height = 1.0;  // a degenerate rest pose: any positive scale will do
   in.foot_points = find_foot_points(sk, rest_up);
-  in.skating = measure_skating_figures(motion, in.up);
-  in.facing = mean_facing(motion, in.up);
   const std::vector<motion::LegChain> legs = motion::find_legs(sk);
+  in.skating = skating_figures_of_points(motion, in.points, legs, in.up);
+  in.facing = facing_of_points(motion, in.points, legs, in.up);
   if (legs.size() == 2 && motion.frame_count() > 0) {
     const motion::ClipContacts contacts = motion::detect_contacts(in.points, motion.frame_time_s, legs, in.up,
                                                                   motion::metres_per_unit(sk, legs));
@@ -659,35 +695,15 @@ ReportPlan report_plan_from_dance(const DanceResult& dance, const MusicBeats& mu
 }
 
 SkatingFigures measure_skating_figures(const motion::Motion& motion, motion::Axis up) {
-  SkatingFigures out;
   const std::vector<motion::LegChain> legs = motion::find_legs(motion.skeleton);
-  if (legs.size() != 2 || motion.frame_count() == 0) return out;
-  const double scale = motion::metres_per_unit(motion.skeleton, legs);
-  const motion::PointMatrix points = motion::forward_kinematics(motion);
-  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale);
-  out.ratio = ratio.ratio;
-  out.contact_frames = 0.0;
-  for (std::size_t n : ratio.contact_frames) out.contact_frames += static_cast<double>(n);
-  out.pfc = motion::measure_pfc(points, motion.frame_time_s, 0, legs, up, scale);
-  return out;
+  if (legs.size() != 2 || motion.frame_count() == 0) return {};
+  return skating_figures_of_points(motion, motion::forward_kinematics(motion), legs, up);
 }
 
 Eigen::Vector3d mean_facing(const motion::Motion& motion, motion::Axis up) {
   const std::vector<motion::LegChain> legs = motion::find_legs(motion.skeleton);
   if (legs.size() != 2 || motion.frame_count() == 0) return Eigen::Vector3d::Zero();
-  const motion::PointMatrix points = motion::forward_kinematics(motion);
-  const int u = static_cast<int>(up);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (Eigen::Index f = 0; f < points.rows(); ++f)
-    for (const motion::LegChain& leg : legs) {
-      Eigen::Vector3d d = (points.block<1, 3>(f, 3 * leg.toe_point) - points.block<1, 3>(f, 3 * leg.ankle)).transpose();
-      d[u] = 0.0;
-      const double length = d.norm();
-      if (length > 0.0) sum += d / length;
-    }
-  // Below a thousandth of the samples: the feet point every way (or straight down), no heading.
-  if (!(sum.norm() > 1e-3 * static_cast<double>(2 * points.rows()))) return Eigen::Vector3d::Zero();
-  return sum.normalized();
+  return facing_of_points(motion, motion::forward_kinematics(motion), legs, up);
 }
 
 SkatingFigures source_skating_figures(const DanceResult& dance) {
