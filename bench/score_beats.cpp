@@ -16,7 +16,8 @@
 // Optionally scores another tracker's output: --other DIR holds NAME.txt files with one beat time per line.
 //
 //   score_beats CORPUS_DIR [--split all|tune|test] [--other DIR --other-name NAME] [--tempo-hint BPM]
-//               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off]   (to tune on a split)
+//               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off]
+//               [--diff-frames N] [--max-filter-bands N] [--onset-smoothing S]   (to tune on a split)
 // Prints one row per file and the means; exit code 0 (it is a report, not a test).
 #include <algorithm>
 #include <cmath>
@@ -261,6 +262,9 @@ int main(int argc, char** argv) {
     else if (key == "--prior-center") c.options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
     else if (key == "--prior-width") c.options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
     else if (key == "--metrical-check") c.options.beats.metrical_check = std::string(argv[i + 1]) == "on";
+    else if (key == "--diff-frames") c.options.onset.diff_frames = std::stoi(argv[i + 1]);
+    else if (key == "--max-filter-bands") c.options.onset.max_filter_bands = std::stoi(argv[i + 1]);
+    else if (key == "--onset-smoothing") c.options.beats.onset_smoothing_s = std::stod(argv[i + 1]);
   }
   if (std::ifstream m(c.dir / "manifest.json"); m) c.manifest = nlohmann::json::parse(m, nullptr, false);
   std::printf("%-44s %7s %7s %6s %6s %6s %5s %5s %8s %5s %4s %6s", "file", "refBPM", "estBPM", "F", "CMLt", "AMLt",
