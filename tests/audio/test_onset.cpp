@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -99,6 +100,41 @@ TEST_CASE("tonal levels cover 60 Hz - 2 kHz per frame and follow a chord change"
   // A fifth up is 7 semitones: 7 bands at 12 bands per octave (the bands there are one bin wide or more,
   // so allow the bin grid's rounding).
   CHECK(loudest_band(1.5) - loudest_band(0.5) >= 5);
+}
+
+TEST_CASE("a legato melody moving by semitones gives an onset at every note change", "[audio][onset]") {
+  // A phase-continuous sine at constant amplitude stepping one semitone every 0.5 s (up, then down): no
+  // level change, only the pitch moves by one filterbank band, as a bowed or sung line does.
+  const double rate = 22050.0;
+  const double step_s = 0.5;
+  const int notes = 16;
+  std::vector<float> x(static_cast<std::size_t>(rate * step_s * notes));
+  double phase = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const int note = static_cast<int>(static_cast<double>(i) / rate / step_s);
+    const int semitone = note % 8 < 4 ? note % 8 : 8 - note % 8;
+    phase += 2.0 * std::numbers::pi * 440.0 * std::pow(2.0, semitone / 12.0) / rate;
+    x[i] = static_cast<float>(0.3 * std::sin(phase));
+  }
+  auto flux_at_changes = [&](const OnsetOptions& o) {
+    const OnsetEnvelope env = onset_strength(x, rate, o);
+    // Mean flux (unnormalized: summed log10 level rises) at the note changes, the largest value within
+    // +-3 frames of each; checked against the largest flux between changes.
+    double at = 0.0, between = 0.0;
+    for (int k = 1; k < notes; ++k) {
+      const long c = std::lround(k * step_s * env.frames_per_s);
+      double mx = 0.0;
+      for (long j = c - 3; j <= c + 3; ++j) mx = std::max(mx, env.values[static_cast<std::size_t>(j)]);
+      at += env.flux_scale * mx / (notes - 1);
+      for (long j = c + 10; j < c + 40; ++j) between = std::max(between, env.flux_scale * env.values[static_cast<std::size_t>(j)]);
+    }
+    INFO("flux at the changes " << at << ", largest between them " << between);
+    CHECK(at > 4.0 * between);
+    return at;
+  };
+  // With the default options each change is a note onset: more flux than the confidence asks of a beat
+  // (kMinBeatFlux 1), and far more than the steady tone's flicker between changes.
+  CHECK(flux_at_changes(OnsetOptions{}) > 1.0);
 }
 
 TEST_CASE("silence gives an all-zero envelope", "[audio][onset]") {
