@@ -127,10 +127,10 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
               {key::transitions, transitions}};
   for (const BeatClip& clip : clips) out["usable_clips"].push_back(clip.name);
   // Per usable clip, its source rig and whether it was retargeted onto the output skeleton.
-  const ClipDatabase& db = result.database;
   out["usable_clip_rigs"] = json::array();
-  for (std::size_t c = 0; c < clips.size() && c < db.clip_rigs.size() && c < db.retargeted.size(); ++c)
-    out["usable_clip_rigs"].push_back({{"rig", db.rigs[static_cast<std::size_t>(db.clip_rigs[c])]}, {"retargeted", db.retargeted[c]}});
+  for (const BeatClip& clip : clips)
+    out["usable_clip_rigs"].push_back(
+        {{"rig", result.database.rigs[static_cast<std::size_t>(clip.source_rig)]}, {"retargeted", clip.retargeted}});
   if (!context.alignment_json.empty()) out["alignment"] = json::parse(context.alignment_json);
   return out.dump(2) + "\n";
 }

@@ -57,6 +57,11 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
       rig = &inputs[choice.clip].motion;  // inputs' motions are not moved from below
       db.skeleton = rig->skeleton;
       reference_name = inputs[choice.clip].name;
+      std::ostringstream msg;
+      msg << "output skeleton: the rig of " << reference_name << " (" << db.skeleton.joint_count()
+          << " joints), whose usable clips hold " << choice.beats << " motion beats, the most of " << choice.rigs
+          << (choice.rigs == 1 ? " rig" : " rigs") << " (--skeleton picks another)";
+      db.skeleton_choice = msg.str();
     }
   }
   // The first clip on the output rig with enough beats leads (for the chosen rig: the choice's clip).
@@ -102,11 +107,11 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
                         "rig of " + in.name);
       rig_it = rig_keys.end() - 1;
     }
-    db.clip_rigs.push_back(static_cast<int>(rig_it - rig_keys.begin()));
-    db.retargeted.push_back(retargeted);
     BeatClip clip{std::move(in.name), repair_rotation_glitches(*on_output), std::move(in.beat_times_s),
                   std::move(in.energy_per_beat)};
     clip.beat_confidence = in.beat_confidence;
+    clip.source_rig = static_cast<int>(rig_it - rig_keys.begin());
+    clip.retargeted = retargeted;
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }
@@ -143,8 +148,8 @@ std::string rig_usage_summary(const ClipDatabase& database, const std::vector<in
   int retargeted = 0;
   for (std::size_t c = 0; c < database.clips.size(); ++c) {
     if (used != nullptr && std::find(used->begin(), used->end(), static_cast<int>(c)) == used->end()) continue;
-    if (c < database.clip_rigs.size()) rigs.insert(database.clip_rigs[c]);
-    if (c < database.retargeted.size() && database.retargeted[c]) ++retargeted;
+    rigs.insert(database.clips[c].source_rig);
+    if (database.clips[c].retargeted) ++retargeted;
   }
   std::ostringstream s;
   s << rigs.size() << (rigs.size() == 1 ? " rig" : " rigs") << ", " << retargeted << " retargeted onto the output skeleton";

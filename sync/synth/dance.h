@@ -48,16 +48,15 @@ struct ClipDatabase {
   std::vector<std::string> warnings;    // one per skipped clip, naming it and why
   std::string skeleton_choice;          // how the output skeleton was chosen (empty: given by the caller)
   std::vector<std::string> rigs;        // the source rigs of the usable clips, by joint count, naming family
-                                        // (motion::find_joint_roles) and first clip ("43-joint daz rig of a.bvh")
-  std::vector<int> clip_rigs;           // per usable clip, its source rig (index into rigs)
-  std::vector<bool> retargeted;         // per usable clip: true when motion::retarget put it on `skeleton`
+                                        // (motion::find_joint_roles) and first clip ("43-joint daz rig of a.bvh");
+                                        // each clip's BeatClip::source_rig indexes them
 };
 
 // The usable clips on one output skeleton. The output skeleton is `rig`'s, or when null that of the rig
 // (set of joint names) whose clips with at least 2 beats hold the most beats, ties going to the rig met
-// first; that rig's first clip gives the skeleton. The first clip with at least 2 beats on the output
-// rig (its joint names) comes first in `clips`, so the output frame rate is its own
-// (DanceOptions::frame_time_s); the others keep their input order. Each clip with at least 2
+// first; that rig's first clip gives the skeleton, and skeleton_choice says so. The first clip with at
+// least 2 beats on the output rig (its joint names) comes first in `clips`, so the output frame rate is
+// its own (DanceOptions::frame_time_s); the others keep their input order. Each clip with at least 2
 // motion beats is used:
 //  - with the output skeleton's joint names, its channels are copied by name (retarget_by_name);
 //  - otherwise, when its rig maps onto the output skeleton (motion::map_joints, the required roles of

@@ -32,6 +32,8 @@ struct BeatClip {
   std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values (between consecutive beats), or
                                         // empty (then computed from the motion by compute_beat_energy)
   double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
+  int source_rig = 0;                   // in a ClipDatabase: its source rig (index into ClipDatabase::rigs)
+  bool retargeted = false;              // true when motion::retarget put it on the output skeleton
 };
 
 // True when both skeletons have the same set of joint names.

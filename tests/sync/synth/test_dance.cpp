@@ -378,6 +378,7 @@ TEST_CASE("a database of two rigs dances with clips of both on the output rig; a
   REQUIRE(db.skeleton.names == cgspeed.names);
   REQUIRE(db.clips.size() == 5);
   REQUIRE(db.clips.front().name == "cgspeed_0.bvh");  // the clip giving the output skeleton comes first
+  REQUIRE_THAT(db.skeleton_choice, Catch::Contains("the rig of cgspeed_0.bvh") && Catch::Contains("of 3 rigs"));
   REQUIRE(db.rigs.size() == 2);
   REQUIRE(rig_usage_summary(db) == "2 rigs, 2 retargeted onto the output skeleton");
   REQUIRE(db.warnings.size() == 1);
@@ -389,7 +390,7 @@ TEST_CASE("a database of two rigs dances with clips of both on the output rig; a
     REQUIRE(clip.motion.skeleton.names == cgspeed.names);
     REQUIRE(clip.energy_per_beat.size() + 1 == clip.beat_times_s.size());
     const bool from_daz = clip.name.rfind("daz", 0) == 0;
-    REQUIRE(db.retargeted[c] == from_daz);
+    REQUIRE(clip.retargeted == from_daz);
     // Retargeted clips keep the source's frame time.
     REQUIRE(clip.motion.frame_time_s == Approx(from_daz ? 1.0 / 50.0 : 1.0 / 60.0));
     if (clip.name == "daz_b.bvh") {
@@ -409,7 +410,7 @@ TEST_CASE("a database of two rigs dances with clips of both on the output rig; a
   REQUIRE(result.motion.skeleton.names == cgspeed.names);
   REQUIRE(result.motion.frame_time_s == Approx(1.0 / 60.0));  // the output rig's clip's
   std::set<int> rigs_used;
-  for (const PlanSegment& seg : result.plan.segments) rigs_used.insert(result.database.clip_rigs[static_cast<std::size_t>(seg.clip)]);
+  for (const PlanSegment& seg : result.plan.segments) rigs_used.insert(result.database.clips[static_cast<std::size_t>(seg.clip)].source_rig);
   REQUIRE(rigs_used.size() == 2);
   REQUIRE_THAT(dance_summary(result, music), Catch::Contains("2 rigs"));
   // Every planned beat, of either rig and frame rate, lands within half an output frame of its music beat.

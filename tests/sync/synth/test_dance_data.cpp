@@ -201,7 +201,7 @@ TEST_CASE("dance on the bundled example database and music meets the alignment t
   std::set<int> rigs;
   bool salsa = false;
   for (const PlanSegment& seg : o.result.plan.segments) {
-    rigs.insert(database.clip_rigs[static_cast<std::size_t>(seg.clip)]);
+    rigs.insert(database.clips[static_cast<std::size_t>(seg.clip)].source_rig);
     salsa = salsa || database.clips[static_cast<std::size_t>(seg.clip)].name.find("_scaled") != std::string::npos;
   }
   REQUIRE(rigs.size() >= 2);
