@@ -287,7 +287,7 @@ json index_header(const MotionIndex& index) {
   json j;
   j["schema"] = kSchemaName;
   j["schema_version"] = index.schema_version;
-  j["options"] = {{"method", beat_method_name(index.method)}, {"window_s", index.window_s}};
+  j["options"] = {{"method", beat_method_name(index.method)}, {"window_s", index.window_s}, {"points", beat_points_name(index.points)}};
   if (index.shard.count > 0)
     j["shard"] = {{"index", index.shard.index}, {"count", index.shard.count}, {"directory", index.shard.directory}};
   return j;
@@ -347,6 +347,8 @@ MotionIndex index_from_json(const std::string& text, const std::string& name) {
   const std::string method = r.string(options, "method", "index.options");
   if (!parse_beat_method(method, index.method)) r.fail("index.options.method", "unknown method \"" + method + "\"");
   index.window_s = r.number(options, "window_s", "index.options");
+  const std::string points = r.string(options, "points", "index.options");
+  if (!parse_beat_points(points, index.points)) r.fail("index.options.points", "unknown points \"" + points + "\"");
   if (const auto it = j.find("shard"); it != j.end()) {
     index.shard.index = static_cast<int>(r.integer(*it, "index", "index.shard"));
     index.shard.count = static_cast<int>(r.integer(*it, "count", "index.shard"));
@@ -438,7 +440,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
 
   const MotionIndex* previous = options.previous;
   const bool same_options = previous && previous->method == options.beats.method &&
-                            previous->window_s == options.beats.window_s;
+                            previous->window_s == options.beats.window_s && previous->points == options.beats.points;
   // Streaming: a clip taken may run at most kWindow clips ahead of the next one to hand over, so at most
   // kWindow finished clips wait in memory whatever the number of files.
   constexpr std::size_t kWindow = 64;
@@ -521,6 +523,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
 
   result.index.method = options.beats.method;
   result.index.window_s = options.beats.window_s;
+  result.index.points = options.beats.points;
   if (sharded) {
     result.index.shard.index = options.shard_index;
     result.index.shard.count = options.shard_count;
@@ -534,7 +537,8 @@ namespace {
 
 std::string options_text(const MotionIndex& index) {
   std::ostringstream out;
-  out << "method " << beat_method_name(index.method) << ", window_s " << index.window_s;
+  out << "method " << beat_method_name(index.method) << ", window_s " << index.window_s << ", points "
+      << beat_points_name(index.points);
   return out.str();
 }
 
@@ -557,7 +561,7 @@ MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::
     if (part.schema_version != first.schema_version)
       throw Error(names[p] + ": schema_version " + std::to_string(part.schema_version) + against +
                   std::to_string(first.schema_version));
-    if (part.method != first.method || part.window_s != first.window_s)
+    if (part.method != first.method || part.window_s != first.window_s || part.points != first.points)
       throw Error(names[p] + ": options (" + options_text(part) + ")" + against + "(" + options_text(first) + ")");
     if (part.shard.directory != first.shard.directory)
       throw Error(names[p] + ": directory " + part.shard.directory + against + first.shard.directory);
@@ -578,6 +582,7 @@ MotionIndex merge_index_parts(const std::vector<MotionIndex>& parts, const std::
   merged.schema_version = first.schema_version;
   merged.method = first.method;
   merged.window_s = first.window_s;
+  merged.points = first.points;
   std::size_t total = 0;
   for (const MotionIndex& part : parts) total += part.clips.size();
   merged.clips.reserve(total);

@@ -1,9 +1,10 @@
 // The motion database index: every *.bvh below a directory annotated with its motion beats
 // (motion/motion_beats.h), stored as JSON. Written by `cadence annotate`, read by the synthesizer.
 //
-// JSON schema (schema_version 2), units in key names:
-//   { "schema": "cadence-motion-index", "schema_version": 2,
-//     "options": { "method": "stpca", "window_s": 0 },      0: the automatic window (motion_beats.h)
+// JSON schema (schema_version 3), units in key names:
+//   { "schema": "cadence-motion-index", "schema_version": 3,
+//     "options": { "method": "stpca", "window_s": 0,        0: the automatic window (motion_beats.h)
+//                  "points": "joints" },                    or "roles" (MotionBeatOptions::points)
 //     "clips": [ { "path": "salsa/60_01.bvh",            relative to the indexed directory, '/' separators
 //                  "size_bytes": 123, "mtime_ns": 1700000000000000000, "content_hash": "xxh3-64:<16 hex>",
 //                  "error": null,                          or the message when the file failed (then only
@@ -31,7 +32,7 @@
 namespace cadence::motion {
 
 // The index's schema version (its history: CHANGELOG.md). An index of another version is not read (the CLI then annotates every clip again).
-constexpr int kIndexSchemaVersion = 2;
+constexpr int kIndexSchemaVersion = 3;
 
 struct ClipAnnotation {
   std::string path;                      // relative to the indexed directory, '/' separators
@@ -61,6 +62,7 @@ struct MotionIndex {
   int schema_version = kIndexSchemaVersion;
   BeatMethod method = BeatMethod::stpca;  // options the clips were annotated with
   double window_s = MotionBeatOptions{}.window_s;
+  BeatPoints points = MotionBeatOptions{}.points;
   std::vector<ClipAnnotation> clips;      // sorted by path
   ShardInfo shard;                        // count > 0 only in a shard's part
 
@@ -133,7 +135,7 @@ struct AnnotateResult {
 };
 
 // Annotates every *.bvh (case-insensitive extension) below `directory`, in parallel. A clip in
-// `previous` with the same path, size and mtime (and the same method and window) is re-used without
+// `previous` with the same path, size and mtime (and the same method, window and points) is re-used without
 // reading the file; one whose bytes hash the same is re-used after reading. A file that fails keeps its
 // error in the index; the others are still annotated. Files are handed to the threads largest first,
 // so the threads finish together (in path order with on_clip). With shard_count > 0 only the shard's

@@ -14,10 +14,14 @@
 #include "core/error.h"
 #include "core/numerics.h"
 #include "core/units.h"
+#include "motion/joint_names.h"
 #include "motion/rotation.h"
 
 namespace cadence::motion {
 namespace {
+
+std::vector<double> energy_between_beats(const PointMatrix& points, double frame_time_s,
+                                         const std::vector<int>& beat_frames);
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -513,6 +517,15 @@ const char* beat_method_name(BeatMethod method) {
   return "stpca";
 }
 
+const char* beat_points_name(BeatPoints points) { return points == BeatPoints::roles ? "roles" : "joints"; }
+
+bool parse_beat_points(const std::string& name, BeatPoints& out_points) {
+  if (name == "joints") out_points = BeatPoints::joints;
+  else if (name == "roles") out_points = BeatPoints::roles;
+  else return false;
+  return true;
+}
+
 bool parse_beat_method(const std::string& name, BeatMethod& out_method) {
   for (BeatMethod m : {BeatMethod::stpca, BeatMethod::global_pca, BeatMethod::velocity})
     if (name == beat_method_name(m)) {
@@ -710,14 +723,11 @@ BeatGrid regularize_beats(const std::vector<double>& t, bool alternating, double
   return grid;
 }
 
-PointMatrix motion_beat_points(const Motion& motion, bool remove_heading) {
-  FkOptions fk;
-  fk.include_end_sites = false;  // the paper's joint positions; End Sites add no degree of freedom
-  fk.relative_to_root = true;
-  PointMatrix points = forward_kinematics(motion, fk);
-  if (!remove_heading || motion.frame_count() == 0) return points;
-  // Heading: the root's rotation applied to a horizontal rest axis, projected on the floor plane.
-  const int up = static_cast<int>(guess_world_up_axis(motion));
+namespace {
+
+// The root's heading removed from root-relative points, in place: each frame turned about the world up
+// axis by minus the heading of the root's rotation channels (a rest axis projected on the floor plane).
+void remove_root_heading(const Motion& motion, int up, PointMatrix& points) {
   const int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
   const EulerOrder order = joint_euler_order(motion.skeleton, 0);
   const std::array<int, 3> columns = rotation_columns(motion.skeleton, 0);
@@ -738,12 +748,132 @@ PointMatrix motion_beat_points(const Motion& motion, bool remove_heading) {
       points(f, 3 * p + h2) = -s * x + c * y;
     }
   }
+}
+
+PointMatrix root_relative_joints(const Motion& motion) {
+  FkOptions fk;
+  fk.include_end_sites = false;  // the paper's joint positions; End Sites add no degree of freedom
+  fk.relative_to_root = true;
+  return forward_kinematics(motion, fk);
+}
+
+// Segment lengths of the canonical body, in body heights (Winter, "Biomechanics and Motor Control of
+// Human Movement", Fig. 4.1, after Drillis & Contini): hip joint to shoulder 0.288, thigh 0.245, shank
+// 0.246, upper arm 0.186, forearm 0.146; the hip joint centres about 0.1 apart and the shoulder joints
+// about 0.2 (between the pelvis and the biacromial breadths, 0.191 and 0.259); shoulders to the head's
+// joint about 0.1.
+constexpr double kTorsoLength = 0.288;
+constexpr double kHipHalfWidth = 0.05;
+constexpr double kShoulderHalfWidth = 0.1;
+constexpr double kThighLength = 0.245;
+constexpr double kShankLength = 0.246;
+constexpr double kUpperArmLength = 0.186;
+constexpr double kForearmLength = 0.146;
+constexpr double kNeckLength = 0.1;
+
+// `v` normalized; `fallback` (the previous frame's direction) when it has no length.
+Eigen::Vector3d unit_or(const Eigen::Vector3d& v, const Eigen::Vector3d& fallback) {
+  const double n = v.norm();
+  return n > 1e-12 ? Eigen::Vector3d(v / n) : fallback;
+}
+
+// `v` without its component along the unit vector `axis`, normalized (fallback as unit_or).
+Eigen::Vector3d perpendicular_unit(const Eigen::Vector3d& v, const Eigen::Vector3d& axis, const Eigen::Vector3d& fallback) {
+  return unit_or(v - v.dot(axis) * axis, fallback);
+}
+
+}  // namespace
+
+PointMatrix joint_beat_points(const Motion& motion, bool remove_heading) {
+  PointMatrix points = root_relative_joints(motion);
+  if (remove_heading && motion.frame_count() > 0)
+    remove_root_heading(motion, static_cast<int>(guess_world_up_axis(motion)), points);
   return points;
+}
+
+PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles) {
+  using R = JointRole;
+  const PointMatrix joints = root_relative_joints(motion);
+  const int n = motion.frame_count();
+  const bool head = roles[R::head] >= 0;
+  PointMatrix out = PointMatrix::Zero(n, 3 * (head ? kRoleBeatPointCount : kRoleBeatPointCount - 2));
+  if (n == 0) return out;
+  const int up = static_cast<int>(guess_world_up_axis(motion));
+  const int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
+  // The torso's two segments run pelvis -> spine -> chest; a rig with only one of spine and chest has one.
+  const int chest_joint = roles[R::chest] >= 0 ? roles[R::chest] : roles[R::spine];
+  const int spine_joint = roles[R::chest] >= 0 && roles[R::spine] >= 0 ? roles[R::spine] : -1;
+  const int neck_joint = roles[R::neck];
+  auto at = [&](int f, int joint) { return Eigen::Vector3d(joints.row(f).segment<3>(3 * joint).transpose()); };
+  Eigen::Vector3d world_up = Eigen::Vector3d::Zero();
+  world_up[up] = 1.0;
+  // Each direction's previous frame, the fallback of a degenerate one (two role joints at one place):
+  // 0-1 torso, 2 hips, 3 shoulders, 4-11 limbs, 12-13 neck and head.
+  std::array<Eigen::Vector3d, 14> previous;
+  previous.fill(world_up);
+  previous[2] = previous[3] = Eigen::Vector3d::Unit(h1);
+  auto direction = [&](std::size_t d, const Eigen::Vector3d& v) { return previous[d] = unit_or(v, previous[d]); };
+  std::array<Eigen::Vector3d, kRoleBeatPointCount> p;
+  for (int f = 0; f < n; ++f) {
+    const Eigen::Vector3d pelvis = at(f, roles[R::pelvis]);
+    const Eigen::Vector3d chest = at(f, chest_joint);
+    const Eigen::Vector3d spine = spine_joint >= 0 ? at(f, spine_joint) : 0.5 * (pelvis + chest);
+    const Eigen::Vector3d lower = direction(0, spine - pelvis);
+    const Eigen::Vector3d upper = direction(1, chest - spine);
+    p[0] = Eigen::Vector3d::Zero();                                // the pelvis
+    p[1] = 0.5 * kTorsoLength * (lower + upper);                   // the chest
+    const Eigen::Vector3d hips = previous[2] =
+        perpendicular_unit(at(f, roles[R::left_thigh]) - at(f, roles[R::right_thigh]), lower, previous[2]);
+    const Eigen::Vector3d shoulders = previous[3] =
+        perpendicular_unit(at(f, roles[R::left_upper_arm]) - at(f, roles[R::right_upper_arm]), upper, previous[3]);
+    // A limb: its root joint k placed on the body, then two segments along the clip's bone directions
+    // (directions d, d + 1).
+    auto limb = [&](std::size_t k, std::size_t d, const Eigen::Vector3d& root, R a, R b, R c, double first, double second) {
+      p[k] = root;
+      p[k + 1] = root + first * direction(d, at(f, roles[b]) - at(f, roles[a]));
+      p[k + 2] = p[k + 1] + second * direction(d + 1, at(f, roles[c]) - at(f, roles[b]));
+    };
+    limb(2, 4, kHipHalfWidth * hips, R::left_thigh, R::left_shin, R::left_foot, kThighLength, kShankLength);
+    limb(5, 6, -kHipHalfWidth * hips, R::right_thigh, R::right_shin, R::right_foot, kThighLength, kShankLength);
+    limb(8, 8, p[1] + kShoulderHalfWidth * shoulders, R::left_upper_arm, R::left_forearm, R::left_hand, kUpperArmLength,
+         kForearmLength);
+    limb(11, 10, p[1] - kShoulderHalfWidth * shoulders, R::right_upper_arm, R::right_forearm, R::right_hand,
+         kUpperArmLength, kForearmLength);
+    p[14] = 0.5 * kTorsoLength * lower;  // the spine, halfway up the torso
+    if (head) {
+      const Eigen::Vector3d top = at(f, roles[R::head]);
+      const Eigen::Vector3d neck = neck_joint >= 0 ? at(f, neck_joint) : 0.5 * (chest + top);
+      p[15] = p[1] + 0.5 * kNeckLength * direction(12, neck - chest);
+      p[16] = p[15] + 0.5 * kNeckLength * direction(13, top - neck);
+    }
+    // The heading (the hip line on the floor plane) removed: turning is not movement variance.
+    const double heading = std::atan2(hips[h2], hips[h1]);
+    const double c = std::cos(heading), s = std::sin(heading);
+    for (int q = 0; q < static_cast<int>(out.cols() / 3); ++q) {
+      const Eigen::Vector3d& v = p[static_cast<std::size_t>(q)];
+      out(f, 3 * q + up) = v[up];
+      out(f, 3 * q + h1) = c * v[h1] + s * v[h2];
+      out(f, 3 * q + h2) = -s * v[h1] + c * v[h2];
+    }
+  }
+  return out;
+}
+
+PointMatrix motion_beat_points(const Motion& motion, BeatPoints points) {
+  if (points == BeatPoints::roles) {
+    const JointRoles roles = find_joint_roles(motion.skeleton);
+    if (missing_joint_roles(roles).empty()) return role_beat_points(motion, roles);
+  }
+  return joint_beat_points(motion);
 }
 
 MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options) {
   check_motion_beat_options(options);
-  return detect_motion_beats_from_points(motion_beat_points(motion), motion.frame_time_s, options);
+  if (options.points == BeatPoints::joints) return detect_motion_beats_from_points(joint_beat_points(motion), motion.frame_time_s, options);
+  MotionBeats beats = detect_motion_beats_from_points(motion_beat_points(motion, options.points), motion.frame_time_s, options);
+  // The energy stays that of the rig's own joints, in its file units (the synthesizer's unit).
+  beats.energy_per_beat = energy_between_beats(joint_beat_points(motion), motion.frame_time_s, beats.beat_frames);
+  return beats;
 }
 
 namespace {

@@ -79,6 +79,7 @@
 #include <Eigen/Core>
 
 #include "motion/fk.h"
+#include "motion/joint_names.h"
 #include "motion/motion.h"
 
 namespace cadence::motion {
@@ -89,8 +90,18 @@ enum class BeatMethod { stpca, global_pca, velocity };
 const char* beat_method_name(BeatMethod method);
 bool parse_beat_method(const std::string& name, BeatMethod& out_method);
 
+// The points the detector analyses (motion_beat_points): the rig's joints (the paper's) or the
+// rig-independent body of role_beat_points.
+enum class BeatPoints { joints, roles };
+
+// "joints", "roles"; parse_beat_points returns false for an unknown name.
+const char* beat_points_name(BeatPoints points);
+bool parse_beat_points(const std::string& name, BeatPoints& out_points);
+
 struct MotionBeatOptions {
   BeatMethod method = BeatMethod::stpca;
+  BeatPoints points = BeatPoints::joints;  // roles: the same beats for one motion on any rig that maps
+                                           // (figures: docs/motion-beats.md, docs/retargeting.md)
   double window_s = 0.0;          // ST-PCA window centred on each frame, seconds (paper: 0.5 s); 0: automatic,
                                   // one mean period of the motion (see the header comment)
   int component = 0;              // 0: choose among PC1..max_component; k >= 1: force PC k
@@ -136,17 +147,34 @@ struct MotionBeats {
                                          // of the points between consecutive beats, (file units / s)^2 / 2
 };
 
-// The points detect_motion_beats analyses: the joints by FK relative to the root, without End Sites (the
-// paper's joint positions; frames x 3 * joints, file units), and with `remove_heading` each frame turned
-// about the up axis (guess_world_up_axis) by minus the root's heading, so turning on the spot or on a
-// circle is not movement variance.
-PointMatrix motion_beat_points(const Motion& motion, bool remove_heading = true);
+// The points detect_motion_beats analyses: with BeatPoints::roles, role_beat_points when the rig has the
+// required joint roles (motion/joint_names.h missing_joint_roles); else joint_beat_points.
+PointMatrix motion_beat_points(const Motion& motion, BeatPoints points = BeatPoints::joints);
+
+// The paper's points: the joints by FK relative to the root, without End Sites (frames x 3 * joints,
+// file units), and with `remove_heading` each frame turned about the up axis (guess_world_up_axis) by
+// minus the root's heading, so turning on the spot or on a circle is not movement variance.
+PointMatrix joint_beat_points(const Motion& motion, bool remove_heading = true);
+
+// A rig-independent body: kRoleBeatPointCount points (15 without a head role), frames x 3 * points, in
+// body heights, relative to the pelvis - the pelvis, the chest, per leg the hip, knee and ankle, per arm
+// the shoulder, elbow and wrist, the spine, and the neck and head - placed with fixed segment lengths
+// (anthropometric fractions of the height) along the clip's world directions between its role joints:
+// the torso's two halves along pelvis -> spine and spine -> chest (one direction when the rig has only
+// one of them), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips
+// and the shoulders on the lines between the left and right thighs and upper arms, made perpendicular
+// to the lower and the upper torso; each limb segment along the direction between its two role joints. Each frame is turned about the world up axis (guess_world_up_axis) by minus the heading of the
+// hip line. The same motion on two rigs (another skeleton, proportions, joint count, units, rest pose)
+// gives the same points up to what the rigs can hold. Requires the roles missing_joint_roles checks;
+// a degenerate direction (two role joints at one place) keeps the previous frame's.
+constexpr int kRoleBeatPointCount = 17;
+PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles);
 
 // Throws ParameterError naming the first option out of range.
 void check_motion_beat_options(const MotionBeatOptions& options);
 
-// Beats of a clip: motion_beat_points (joints relative to the root, heading removed), then
-// detect_motion_beats_from_points.
+// Beats of a clip: detect_motion_beats_from_points on motion_beat_points(motion, options.points), with
+// energy_per_beat from joint_beat_points (the rig's joints, file units) in either case.
 // Throws ParameterError for options out of range.
 MotionBeats detect_motion_beats(const Motion& motion, const MotionBeatOptions& options = {});
 

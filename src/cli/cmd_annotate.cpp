@@ -28,6 +28,9 @@ void setup_annotate(CLI::App& sub, AnnotateCliOptions& options) {
   sub.add_option("--window-s", options.window_s, "Short-Term PCA window, seconds; 0: automatic (local mean period)")
       ->capture_default_str();
   sub.add_option("--method", options.method, "stpca, global-pca or velocity")->capture_default_str();
+  sub.add_option("--points", options.points,
+                 "joints (every joint of the rig) or roles (one body for every rig that maps: the same beats on any rig)")
+      ->capture_default_str();
   sub.add_option("--shard", options.shard, "I/N: annotate only shard I (0 <= I < N) of N, into a part for --merge");
   sub.add_option("--merge", options.merge, "join these shard parts (every shard of one run) into the index -o");
 }
@@ -87,6 +90,8 @@ int run_annotate(const AnnotateCliOptions& options) {
   if (!fs::is_directory(options.directory, ec)) throw IoError(options.directory + ": not a directory");
   motion::AnnotateOptions o;
   o.beats = beat_options(options.method, options.window_s, 0);
+  if (!motion::parse_beat_points(options.points, o.beats.points))
+    throw ParameterError("annotate: --points must be joints or roles, got \"" + options.points + "\"");
   o.jobs = options.jobs;
   if (!options.shard.empty()) {
     std::tie(o.shard_index, o.shard_count) = parse_shard(options.shard);

@@ -1,4 +1,4 @@
-// `cadence annotate DIR [-o INDEX.json] [--jobs N] [--window-s S] [--method M] [--shard I/N]`: annotates
+// `cadence annotate DIR [-o INDEX.json] [--jobs N] [--window-s S] [--method M] [--points P] [--shard I/N]`: annotates
 // every *.bvh below DIR with its motion beats into one JSON index (motion/annotation.h). Parallel across
 // files, incremental (clips unchanged since the existing index are not re-read), a progress bar on a
 // terminal only, failures reported on stderr and in the index (exit code 1), the index written
@@ -20,6 +20,7 @@ struct AnnotateCliOptions {
   int jobs = 0;         // 0: all cores
   double window_s = motion::MotionBeatOptions{}.window_s;
   std::string method = "stpca";
+  std::string points = "joints";         // --points: joints or roles (motion::BeatPoints)
   std::string shard;                // "I/N", empty: every file
   std::vector<std::string> merge;   // part files to join (then no DIR)
 };

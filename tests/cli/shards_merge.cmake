@@ -42,7 +42,7 @@ run_refused("error: merge: missing shard\\(s\\) 1/2" ${EXE} annotate --merge "${
 run_refused("part-2-0.json: shard 0/2 overlaps [^\n]*part-2-0.json"
             ${EXE} annotate --merge "${WORK}/part-2-0.json" "${WORK}/part-2-0.json" "${WORK}/part-2-1.json" -o "${WORK}/bad.json")
 run_ok(${EXE} annotate "${DIR}" --shard 1/2 --window-s 0.5 -o "${WORK}/other-options.json")
-run_refused("other-options.json: options \\(method stpca, window_s 0.5\\) differs"
+run_refused("other-options.json: options \\(method stpca, window_s 0.5, points joints\\) differs"
             ${EXE} annotate --merge "${WORK}/part-2-0.json" "${WORK}/other-options.json" -o "${WORK}/bad.json")
 file(MAKE_DIRECTORY "${WORK}/elsewhere")
 file(GLOB clips "${DIR}/*.bvh")

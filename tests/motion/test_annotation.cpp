@@ -147,6 +147,12 @@ TEST_CASE("annotate re-uses unchanged clips and re-reads changed ones", "[motion
   CHECK(third.index.find("b.bvh")->beats.tempo_bpm == Approx(150.0).epsilon(0.02));
 
   // Other options: nothing is re-used.
+  AnnotateOptions by_roles = again;
+  by_roles.beats.points = BeatPoints::roles;
+  const AnnotateResult fourth = annotate_directory(dir.path, by_roles);
+  CHECK(fourth.annotated == 2);
+  CHECK(fourth.index.points == BeatPoints::roles);
+  CHECK(index_from_json(index_to_json(fourth.index), "i.json").points == BeatPoints::roles);
   again.beats.window_s = 1.0;
   CHECK(annotate_directory(dir.path, again).annotated == 2);
 }
@@ -262,7 +268,7 @@ TEST_CASE("merge refuses parts that do not make one whole run", "[motion][annota
   CHECK_THROWS_WITH(merge({p0}), Catch::Contains("missing shard(s) 1/2"));
   CHECK_THROWS_WITH(merge({p0, p0, p1}), Catch::Contains("p1.json: shard 0/2 overlaps p0.json"));
   CHECK_THROWS_WITH(merge({p0, annotate_shard(dir.path, 1, 2, 0.5)}),
-                    Catch::Contains("p1.json: options (method stpca, window_s 0.5) differs"));
+                    Catch::Contains("p1.json: options (method stpca, window_s 0.5, points joints) differs"));
   CHECK_THROWS_WITH(merge({p0, annotate_shard(other.path, 1, 2)}), Catch::Contains("p1.json: directory"));
   CHECK_THROWS_WITH(merge({p0, annotate_shard(dir.path, 1, 3)}), Catch::Contains("p1.json: shard count 3"));
   CHECK_THROWS_WITH(merge({p0, annotate_directory(dir.path).index}), Catch::Contains("p1.json: not a shard part"));

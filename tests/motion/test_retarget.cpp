@@ -209,6 +209,44 @@ TEST_CASE("retarget: there and back matches the original joint positions", "[mot
   CHECK((back.motion.channels.col(0) - clip.channels.col(0)).cwiseAbs().maxCoeff() < 1e-9);  // root path
 }
 
+TEST_CASE("role points: one motion on two rigs gives one body", "[motion][retarget][beats]") {
+  // Rig A (cgspeed names, Y-up, T-pose) and rig B (Daz names, Z-up rest, arms down, other proportions,
+  // fingers): the retargeted clip's role points equal the source's, so its beats are the source's.
+  const Skeleton a = test::cgspeed_rig();
+  const Skeleton b = test::daz_rig();
+  const Motion clip = animate(a, 600, kIdentity, 34.0);
+  const RetargetResult r = retarget(clip, rest_clip(b), map_joints(a, b));
+  const PointMatrix pa = motion_beat_points(clip, BeatPoints::roles);
+  const PointMatrix pb = motion_beat_points(r.motion, BeatPoints::roles);
+  REQUIRE(pa.cols() == 3 * kRoleBeatPointCount);
+  REQUIRE(pb.cols() == pa.cols());
+  // Up to a fixed rotation (each rig's world up axis and heading frame): compare distances between
+  // points, within 1 % of the height (the shoulder line follows each rig's own clavicles).
+  double worst = 0.0;
+  for (int f = 0; f < clip.frame_count(); ++f)
+    for (int p = 0; p < kRoleBeatPointCount; ++p)
+      for (int q = p + 1; q < kRoleBeatPointCount; ++q)
+        worst = std::max(worst, std::abs((pa.row(f).segment<3>(3 * p) - pa.row(f).segment<3>(3 * q)).norm() -
+                                         (pb.row(f).segment<3>(3 * p) - pb.row(f).segment<3>(3 * q)).norm()));
+  CHECK(worst < 0.01);
+  // Body heights: the thigh is 0.245 of the height on any rig, in any unit.
+  CHECK((pa.row(0).segment<3>(3 * 3) - pa.row(0).segment<3>(3 * 2)).norm() == Approx(0.245));
+  MotionBeatOptions by_roles;
+  by_roles.points = BeatPoints::roles;
+  const MotionBeats beats_a = detect_motion_beats(clip, by_roles);
+  const MotionBeats beats_b = detect_motion_beats(r.motion, by_roles);
+  REQUIRE(beats_a.beat_frames.size() >= 4);
+  std::size_t near = 0;
+  for (int fa : beats_a.beat_frames)
+    near += std::any_of(beats_b.beat_frames.begin(), beats_b.beat_frames.end(), [&](int fb) { return std::abs(fa - fb) <= 1; });
+  CHECK(static_cast<double>(near) >= 0.9 * static_cast<double>(beats_a.beat_frames.size()));
+  CHECK(beats_a.energy_per_beat.size() + 1 == beats_a.beat_frames.size());
+  // A rig without the roles (names no table knows) falls back to its joints.
+  Motion unknown = clip;
+  for (std::size_t j = 0; j < unknown.skeleton.names.size(); ++j) unknown.skeleton.names[j] = std::to_string(j).append("_unknown");
+  CHECK(motion_beat_points(unknown, BeatPoints::roles) == joint_beat_points(unknown));
+}
+
 TEST_CASE("retarget: the root path is scaled by the ratio of hip heights", "[motion][retarget]") {
   const Skeleton a = test::cgspeed_rig();
   const Skeleton b = test::daz_rig();
@@ -441,36 +479,54 @@ double beat_share(const MotionBeats& source, const MotionBeats& out, int first_s
 }  // namespace
 
 TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[motion][retarget][shared]") {
-  // Asserted: onto the clip's own rig (the same detector input apart from the unmapped joints, which
-  // stay at rest), every clip keeps >= 90 % of its beats within +-1 frame. Onto the other rigs the
-  // detector sees another body (proportions; 26 of the Daz rig's 43 points are hand and finger joints)
-  // and finds other beats; those shares are printed and checked without failing (docs/retargeting.md).
+  // Asserted: onto its own rig every clip keeps >= 90 % of its beats within +-1 frame, with the role
+  // points (BeatPoints::roles, the same body whatever the rig) and with the joint points (the default,
+  // every joint of the rig). Onto the other rigs the role points keep them on at least three times as
+  // many retargets as the joint points, and on the median retarget; the issue's target (every
+  // retarget) is checked without failing, and the figures are printed (docs/retargeting.md).
   CADENCE_REQUIRE_SHARED(shared);
   const std::vector<SharedClip> clips = load_shared(shared);
   const auto rigs = rigs_of(clips);
+  MotionBeatOptions by_roles;
+  by_roles.points = BeatPoints::roles;
   double worst_self = 1.0;
-  std::size_t cross_ok = 0, cross_total = 0;
-  std::vector<double> cross_shares;
+  std::size_t cross_ok = 0, cross_total = 0, joints_ok = 0;
+  std::vector<double> cross_shares, joint_shares;
+  std::string worst_at;
   for (const SharedClip& c : clips) {
-    const MotionBeats source = detect_motion_beats(c.motion);
+    const MotionBeats source = detect_motion_beats(c.motion, by_roles);
+    const MotionBeats source_joints = detect_motion_beats(c.motion);
     for (const auto& [rig, target] : rigs) {
       INFO(c.name << " -> " << rig);
       const JointMapping there = map_joints(c.motion.skeleton, target->motion.skeleton);
       const RetargetResult r = retarget(c.motion, target->motion, there);
-      const double share = beat_share(source, detect_motion_beats(r.motion), r.first_source_frame);
+      const double share = beat_share(source, detect_motion_beats(r.motion, by_roles), r.first_source_frame);
+      const double joint_share = beat_share(source_joints, detect_motion_beats(r.motion), r.first_source_frame);
       if (rig == c.rig) {
         CHECK(share >= 0.9);
-        worst_self = std::min(worst_self, share);
-      } else {
-        CHECK_NOFAIL(share >= 0.9);
-        cross_ok += share >= 0.9 ? 1 : 0;
-        ++cross_total;
-        cross_shares.push_back(share);
+        CHECK(joint_share >= 0.9);
+        worst_self = std::min({worst_self, share, joint_share});
+        continue;
       }
+      CHECK_NOFAIL(share >= 0.9);
+      cross_ok += share >= 0.9 ? 1 : 0;
+      joints_ok += joint_share >= 0.9 ? 1 : 0;
+      ++cross_total;
+      if (cross_shares.empty() || share < *std::min_element(cross_shares.begin(), cross_shares.end()))
+        worst_at = c.name + " -> " + rig;
+      cross_shares.push_back(share);
+      joint_shares.push_back(joint_share);
     }
   }
+  REQUIRE(cross_total == 210);
   std::sort(cross_shares.begin(), cross_shares.end());
-  WARN("beats within +-1 frame: own rig worst " << worst_self << "; other rigs " << cross_ok << " of " << cross_total
-                                               << " retargets >= 0.9, median share "
-                                               << (cross_shares.empty() ? 0.0 : cross_shares[cross_shares.size() / 2]));
+  std::sort(joint_shares.begin(), joint_shares.end());
+  // The role points keep the source's beats on at least three times as many retargets, and on most.
+  CHECK(cross_ok >= 3 * joints_ok);
+  CHECK(cross_shares[cross_shares.size() / 2] >= 0.9);
+  CHECK_NOFAIL(static_cast<double>(cross_ok) >= 0.9 * static_cast<double>(cross_total));
+  WARN("beats within +-1 frame: own rig worst " << worst_self << "; other rigs, role points: " << cross_ok << " of "
+       << cross_total << " retargets >= 0.9, median share " << cross_shares[cross_shares.size() / 2] << ", worst "
+       << cross_shares.front() << " (" << worst_at << "); joint points: " << joints_ok << " of " << cross_total
+       << ", median " << joint_shares[joint_shares.size() / 2]);
 }
