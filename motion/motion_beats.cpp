@@ -782,6 +782,21 @@ Eigen::Vector3d perpendicular_unit(const Eigen::Vector3d& v, const Eigen::Vector
   return unit_or(v - v.dot(axis) * axis, fallback);
 }
 
+// The joint that splits the torso for role_beat_points: the first joint above the pelvis on the way to
+// the chest that is not at the pelvis's place (a zero OFFSET, cgspeed's LowerBack, has no direction);
+// -1 when there is none below the chest or the rig has no chest role.
+int torso_middle_joint(const Skeleton& skeleton, const JointRoles& roles) {
+  const int pelvis = roles[JointRole::pelvis], chest = roles[JointRole::chest];
+  if (chest < 0 || pelvis < 0) return -1;
+  std::vector<int> chain;  // chest's ancestors below it, down to the pelvis's child
+  for (int j = skeleton.parents[static_cast<std::size_t>(chest)]; j >= 0 && j != pelvis; j = skeleton.parents[static_cast<std::size_t>(j)])
+    chain.push_back(j);
+  const double height = std::max(rest_height(skeleton, guess_up_axis(skeleton)), 1e-12);
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it)
+    if (skeleton.offsets[static_cast<std::size_t>(*it)].norm() >= 1e-4 * height) return *it;
+  return -1;
+}
+
 }  // namespace
 
 PointMatrix joint_beat_points(const Motion& motion, bool remove_heading) {
@@ -802,7 +817,7 @@ PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles) {
   const int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
   // The torso's two segments run pelvis -> spine -> chest; a rig with only one of spine and chest has one.
   const int chest_joint = roles[R::chest] >= 0 ? roles[R::chest] : roles[R::spine];
-  const int spine_joint = roles[R::chest] >= 0 && roles[R::spine] >= 0 ? roles[R::spine] : -1;
+  const int spine_joint = torso_middle_joint(motion.skeleton, roles);
   const int neck_joint = roles[R::neck];
   auto at = [&](int f, int joint) { return Eigen::Vector3d(joints.row(f).segment<3>(3 * joint).transpose()); };
   Eigen::Vector3d world_up = Eigen::Vector3d::Zero();

@@ -160,8 +160,8 @@ PointMatrix joint_beat_points(const Motion& motion, bool remove_heading = true);
 // body heights, relative to the pelvis - the pelvis, the chest, per leg the hip, knee and ankle, per arm
 // the shoulder, elbow and wrist, the spine, and the neck and head - placed with fixed segment lengths
 // (anthropometric fractions of the height) along the clip's world directions between its role joints:
-// the torso's two halves along pelvis -> spine and spine -> chest (one direction when the rig has only
-// one of them), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips
+// the torso's two halves along pelvis -> spine and spine -> chest (the spine: the first joint above the
+// pelvis not at its place; one direction without one), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips
 // and the shoulders on the lines between the left and right thighs and upper arms, made perpendicular
 // to the lower and the upper torso; each limb segment along the direction between its two role joints. Each frame is turned about the world up axis (guess_world_up_axis) by minus the heading of the
 // hip line. The same motion on two rigs (another skeleton, proportions, joint count, units, rest pose)
