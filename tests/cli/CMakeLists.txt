@@ -61,6 +61,8 @@ cadence_cli_test(annotate_output_is_bvh 2 "error: annotate: -o [^\n]*02_01\\.bvh
 cadence_cli_test(annotate_missing_dir 1 "error: [^\n]*no_such_dir: not a directory" annotate ${fixtures}/no_such_dir)
 cadence_cli_test(annotate_bad_shard 2 "error: annotate: --shard expects I/N with 0 <= I < N, found '4/4'"
   annotate ${PROJECT_SOURCE_DIR}/examples/db --shard 4/4 -o ${CMAKE_CURRENT_BINARY_DIR}/part.json)
+cadence_cli_test(annotate_bad_points 2 "error: annotate: --points must be joints or roles"
+  annotate ${PROJECT_SOURCE_DIR}/examples/db --points bones -o ${CMAKE_CURRENT_BINARY_DIR}/points.json)
 cadence_cli_test(annotate_shard_needs_output 2 "error: annotate: --shard needs -o"
   annotate ${PROJECT_SOURCE_DIR}/examples/db --shard 0/2)
 cadence_cli_test(annotate_merge_needs_output 2 "error: annotate: --merge needs -o"
