@@ -9,6 +9,9 @@
 //     up axis is removed too (motion_beat_points), so a dancer's spins and turns are not movement
 //     variance; this is the body rotation that hides the beat in the paper's Charleston 93_06. The points
 //     entry detect_motion_beats_from_points takes whatever points it is given (tests use turning roots).
+//     Departure, optional (MotionBeatOptions::points = roles): instead of the rig's joints, one body of
+//     role joints with standard segment lengths (role_beat_points), so that one motion on two rigs gives
+//     the same beats (figures: docs/motion-beats.md).
 //  2. Short-Term PCA. The paper splits the clip into fixed non-overlapping windows (60 frames = 0.5 s
 //     at 120 fps) and joins the windows' first-PC curves by reversal (v1 . v1_prev < 0) and shifting.
 //     Departure: the window is a true sliding window CENTRED ON EVERY FRAME, in seconds (so 30, 60 and
@@ -157,16 +160,18 @@ PointMatrix motion_beat_points(const Motion& motion, BeatPoints points = BeatPoi
 PointMatrix joint_beat_points(const Motion& motion, bool remove_heading = true);
 
 // A rig-independent body: kRoleBeatPointCount points (15 without a head role), frames x 3 * points, in
-// body heights, relative to the pelvis - the pelvis, the chest, per leg the hip, knee and ankle, per arm
-// the shoulder, elbow and wrist, the spine, and the neck and head - placed with fixed segment lengths
-// (anthropometric fractions of the height) along the clip's world directions between its role joints:
-// the torso's two halves along pelvis -> spine and spine -> chest (the spine: the first joint above the
-// pelvis not at its place; one direction without one), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips
-// and the shoulders on the lines between the left and right thighs and upper arms, made perpendicular
-// to the lower and the upper torso; each limb segment along the direction between its two role joints. Each frame is turned about the world up axis (guess_world_up_axis) by minus the heading of the
-// hip line. The same motion on two rigs (another skeleton, proportions, joint count, units, rest pose)
-// gives the same points up to what the rigs can hold. Requires the roles missing_joint_roles checks;
-// a degenerate direction (two role joints at one place) keeps the previous frame's.
+// body heights, relative to the pelvis, in this order: the pelvis, the chest, per leg (left, right) the
+// hip, knee and ankle, per arm (left, right) the shoulder, elbow and wrist, the spine, the neck and the
+// head. They are placed with fixed segment lengths (anthropometric fractions of the height) along the
+// clip's world directions between its role joints: the torso's two halves along pelvis -> spine and
+// spine -> chest (the spine: the first joint above the pelvis not at its place; one direction without
+// one), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips and the
+// shoulders on the lines between the left and right thighs and upper arms, made perpendicular to the
+// lower and the upper torso; each limb segment along the direction between its two role joints. Each
+// frame is turned about the world up axis (guess_world_up_axis) by minus the heading of the hip line.
+// The same motion on two rigs (another skeleton, proportions, joint count, units, rest pose) gives the
+// same points up to what the rigs can hold. Requires the roles missing_joint_roles checks; a degenerate
+// direction (two role joints at one place) keeps the previous frame's.
 constexpr int kRoleBeatPointCount = 17;
 PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles);
 
