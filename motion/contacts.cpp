@@ -147,6 +147,18 @@ void validate(const ContactOptions& o) {
   check_option(o.max_gap_s >= 0.0, "max_gap_s", o.max_gap_s, ">= 0");
 }
 
+double clip_ground_height(const PointMatrix& points, const std::vector<LegChain>& legs, Axis up,
+                          double floor_percentile) {
+  if (legs.empty() || points.rows() == 0) return std::numeric_limits<double>::quiet_NaN();
+  const int axis = static_cast<int>(up);
+  std::vector<double> lowest(static_cast<std::size_t>(points.rows()), std::numeric_limits<double>::infinity());
+  for (const LegChain& leg : legs)
+    for (int p : {leg.ankle, leg.toe_point})
+      for (Eigen::Index f = 0; f < points.rows(); ++f)
+        lowest[static_cast<std::size_t>(f)] = std::min(lowest[static_cast<std::size_t>(f)], points(f, 3 * p + axis));
+  return percentile(lowest, floor_percentile);
+}
+
 ClipContacts detect_contacts(const Motion& motion, const ContactOptions& options) {
   validate(options);
   const std::vector<LegChain> legs = find_legs(motion.skeleton);
@@ -179,12 +191,7 @@ ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, con
   }
   const int axis = static_cast<int>(up);
   const auto frames = static_cast<std::size_t>(out.frame_count);
-  std::vector<double> lowest(frames, std::numeric_limits<double>::infinity());
-  for (const LegChain& leg : legs)
-    for (int p : {leg.ankle, leg.toe_point})
-      for (std::size_t f = 0; f < frames; ++f)
-        lowest[f] = std::min(lowest[f], points(static_cast<Eigen::Index>(f), 3 * p + axis));
-  out.ground_height = percentile(lowest, options.floor_percentile);
+  out.ground_height = clip_ground_height(points, legs, up, options.floor_percentile);
   const double cap = out.ground_height + options.max_planted_height_m / metres_per_unit;
   // [s] / [s/frame] = [frames]
   const int half_baseline = std::max(1, static_cast<int>(std::lround(seconds_to_frames(0.5 * options.speed_baseline_s, frame_time_s))));

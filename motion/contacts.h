@@ -97,6 +97,12 @@ struct ClipContacts {
 // Throws ParameterError naming the first option out of range.
 void validate(const ContactOptions& options);
 
+// A clip's ground along `up` (file units): the floor_percentile-th percentile over its frames of the
+// lowest of the legs' ankle and toe points (as in ClipContacts::ground_height). points as
+// detect_contacts takes them; NaN without legs or frames.
+double clip_ground_height(const PointMatrix& points, const std::vector<LegChain>& legs, Axis up,
+                          double floor_percentile = ContactOptions{}.floor_percentile);
+
 // Contacts of a clip: its legs (find_legs), up axis (guess_world_up_axis), scale (metres_per_unit) and
 // world positions. A rig without legs gives no feet. Throws ParameterError for bad options.
 ClipContacts detect_contacts(const Motion& motion, const ContactOptions& options = {});

@@ -61,6 +61,7 @@ SkatingRatio measure_skating_ratio(const PointMatrix& points, double frame_time_
   out.contact_frames.assign(legs.size(), 0);
   out.skating_frames.assign(legs.size(), 0);
   const Eigen::Index frames = points.rows();
+  out.frame_state.assign(legs.size(), std::vector<char>(static_cast<std::size_t>(frames), 0));
   if (legs.empty() || frames == 0) return out;
   const int axis = static_cast<int>(up);
   double lowest = points(0, 3 * legs.front().toe_point + axis), highest = lowest;
@@ -68,7 +69,8 @@ SkatingRatio measure_skating_ratio(const PointMatrix& points, double frame_time_
     lowest = std::min(lowest, points(0, 3 * leg.toe_point + axis));
     highest = std::max(highest, points(0, 3 * leg.toe_point + axis));
   }
-  out.ground_height = (highest - lowest) * metres_per_unit < options.ground_tolerance_m && legs.size() == 2
+  out.ground_height = std::isfinite(options.ground_height) ? options.ground_height
+                      : (highest - lowest) * metres_per_unit < options.ground_tolerance_m && legs.size() == 2
                           ? 0.5 * (lowest + highest)
                           : lowest;
   const int k = baseline_frames(options.speed_baseline_s, frame_time_s);
@@ -84,8 +86,12 @@ SkatingRatio measure_skating_ratio(const PointMatrix& points, double frame_time_
                            points(f, 3 * leg.toe_point + axis) - out.ground_height <= toe_limit;
       if (!contact) continue;
       ++out.contact_frames[i];
-      if (ground_distance(point_at(points, f, leg.toe_point), point_at(points, f + k, leg.toe_point), axis) > slide_limit)
+      char& state = out.frame_state[i][static_cast<std::size_t>(f)];
+      state = 1;
+      if (ground_distance(point_at(points, f, leg.toe_point), point_at(points, f + k, leg.toe_point), axis) > slide_limit) {
         ++out.skating_frames[i];
+        state = 2;
+      }
     }
     if (out.contact_frames[i] > 0)
       sum += static_cast<double>(out.skating_frames[i]) / static_cast<double>(out.contact_frames[i]);

@@ -44,6 +44,8 @@ struct SkatingOptions {
   double toe_speed_m_s = 0.30;       // skating: toe ground-plane speed above this, > 0
   double ground_tolerance_m = 0.02;  // the two first-frame toes closer than this give their mean, >= 0
   double speed_baseline_s = 1.0 / 30.0;  // forward-difference baseline, s, >= 0 (at least one frame)
+  double ground_height = std::numeric_limits<double>::quiet_NaN();  // the ground along up, file units;
+                                                                    // NaN: the first frame's, as above
 };
 
 struct SkatingRatio {
@@ -51,6 +53,8 @@ struct SkatingRatio {
   std::vector<std::size_t> skating_frames;  // per leg
   double ratio = std::numeric_limits<double>::quiet_NaN();  // mean over legs; NaN without legs or frames
   double ground_height = std::numeric_limits<double>::quiet_NaN();  // along up, file units
+  std::vector<std::vector<char>> frame_state;  // per leg, per frame: 0 no contact (or no full baseline
+                                               // after it), 1 contact, 2 skating contact
 };
 
 // points: frames x (3 * points) world positions (forward_kinematics with End Sites), file units; legs'

@@ -577,7 +577,11 @@ SkatingFigures skating_figures_of_points(const motion::Motion& motion, const mot
   SkatingFigures out;
   if (legs.size() != 2 || motion.frame_count() == 0) return out;
   const double scale = motion::metres_per_unit(motion.skeleton, legs);
-  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale);
+  // On the motion's floor, not Lodge's first-frame toe height: a dance and its sources are then judged on
+  // grounds of the same kind (docs/feet.md, "Why the gap remains").
+  motion::SkatingOptions options;
+  options.ground_height = motion::clip_ground_height(points, legs, up);
+  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale, options);
   out.ratio = ratio.ratio;
   out.contact_frames = 0.0;
   for (std::size_t n : ratio.contact_frames) out.contact_frames += static_cast<double>(n);

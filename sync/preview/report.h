@@ -66,7 +66,8 @@ struct ReportJunctions {
 };
 
 // Foot skating by the measures of motion/foot_skating.h: Lodge's skating ratio (skating over contact
-// frames, the mean of the two feet) and EDGE's PFC (low is better), on world positions scaled to metres
+// frames, the mean of the two feet; the ground is the motion's floor, motion::clip_ground_height, not
+// Lodge's first-frame toe height) and EDGE's PFC (low is better), on world positions scaled to metres
 // by the rig's leg length. NaN when the rig has not two legs (motion::find_legs).
 struct SkatingFigures {
   double ratio = kNaN;

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -66,6 +67,16 @@ TEST_CASE("skating ratio: contact frames whose toe slides faster than 0.3 m/s", 
       CHECK(left == Approx(0.5).margin(2.0 / (2.0 * fps)));
       CHECK(r.skating_frames[1] == 0);
       CHECK(r.ratio == Approx(left / 2.0));
+      // The per-frame states add up to the counts; the slide is marked at its middle, not before it.
+      for (std::size_t leg = 0; leg < 2; ++leg) {
+        REQUIRE(r.frame_state[leg].size() == static_cast<std::size_t>(c.points.rows()));
+        const auto states = r.frame_state[leg];
+        CHECK(static_cast<std::size_t>(std::count(states.begin(), states.end(), 2)) == r.skating_frames[leg]);
+        CHECK(static_cast<std::size_t>(std::count(states.begin(), states.end(), 1) +
+                                       std::count(states.begin(), states.end(), 2)) == r.contact_frames[leg]);
+      }
+      CHECK(r.frame_state[0][static_cast<std::size_t>(std::lround(fps))] == 2);
+      CHECK(r.frame_state[0][static_cast<std::size_t>(std::lround(0.25 * fps))] == 1);
     }
     SECTION("sliding slower than the threshold is not skating") {
       const FeetClip c = feet_clip(fps, 2.0, [](int, double) { return 0.25; }, on_floor, still_root);

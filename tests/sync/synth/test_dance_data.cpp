@@ -7,14 +7,18 @@
 #include <filesystem>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <tuple>
 
 #include "audio/analyze.h"
+#include "core/units.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
+#include "motion/contacts.h"
 #include "motion/fk.h"
+#include "motion/foot_skating.h"
 #include "sync/eval/alignment.h"
 #include "sync/io/clip_database.h"
 #include "sync/io/plan_file.h"
@@ -268,4 +272,207 @@ TEST_CASE("foot IK lowers the dances' skating and keeps the junction bound", "[s
   WARN(table.str());
   CHECK(ratio_with < ratio_without);
   CHECK(pfc_with < pfc_without);
+}
+
+namespace {
+
+// Where a dance's excess skating frames come from (docs/feet.md, "Why the gap remains"): per output frame
+// and foot, Lodge's state in the dance against the state of the source frame it plays (the segment with
+// the larger weight). Grounds: Lodge's first-frame toe height of each motion (on_floor false, as
+// source_skating_figures measures the sources) or each motion's floor (motion::clip_ground_height). An
+// excess frame skates in the dance but not in the played source frame; it is counted by where it lies
+// (region) and by what the played source frame is (source).
+struct SkatingCauses {
+  static constexpr int kRegions = 5;  // blend with the foot in contact in one clip only, blend held, held,
+                                      // ease-out after a held run, free (not in contact in the material)
+  static constexpr int kSources = 3;  // source in Lodge contact and its toe sped past 0.3 m/s by the warp,
+                                      // in contact and slow even warped, not in Lodge contact
+  double excess[kRegions][kSources] = {};  // excess frames / the dance's contact frames, mean over the feet
+                                           // (the share of the dance's ratio they make)
+  double deficit = 0.0;                    // the same for played skating frames the dance does not skate
+  double target = 0.0;                     // the sources' ratios weighted by the output time they fill
+  double played = 0.0;                     // the ratio of the played source frames, each on its clip's ground
+  double played_on_dance_ground = 0.0;     // ... each judged against the dance's ground instead
+  double dance = 0.0;
+  double dance_from_states = 0.0;          // the dance's ratio again, from the per-frame states counted here
+  double ground_offset_cm = 0.0;           // output-time-weighted |clip's ground - the dance's|
+};
+
+motion::SkatingRatio lodge_on(const motion::Motion& m, const std::vector<motion::LegChain>& legs, motion::Axis up,
+                              double scale, bool on_floor, double ground = std::numeric_limits<double>::quiet_NaN()) {
+  const motion::PointMatrix points = motion::forward_kinematics(m);
+  motion::SkatingOptions o;
+  o.ground_height = std::isfinite(ground) ? ground : on_floor ? motion::clip_ground_height(points, legs, up) : ground;
+  return motion::measure_skating_ratio(points, m.frame_time_s, legs, up, scale, o);
+}
+
+SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
+  SkatingCauses out;
+  const ClipDatabase& db = r.database;
+  const std::vector<motion::LegChain> legs = motion::find_legs(db.skeleton);
+  REQUIRE(legs.size() == 2);
+  const double scale = motion::metres_per_unit(db.skeleton, legs);
+  const motion::Motion& dance = r.motion;
+  const double dt = dance.frame_time_s;
+  const motion::SkatingRatio lodge = lodge_on(dance, legs, motion::guess_world_up_axis(dance), scale, on_floor);
+  struct Source {
+    motion::SkatingRatio lodge, on_dance_ground;
+    std::vector<std::vector<char>> held;             // per leg, per frame: detect_contacts
+    std::vector<std::vector<double>> toe_speed_m_s;  // per leg, per frame: Lodge's forward difference
+  };
+  std::map<int, Source> sources;
+  std::map<int, double> output_s;  // per clip: the output time its segments fill
+  for (std::size_t i = 0; i < r.segments.size(); ++i) output_s[r.plan.segments[i].clip] += r.segments[i].end_s - r.segments[i].start_s;
+  for (const auto& [clip, span] : output_s) {
+    const motion::Motion& m = db.clips[static_cast<std::size_t>(clip)].motion;
+    const motion::PointMatrix points = motion::forward_kinematics(m);
+    Source s;
+    s.lodge = lodge_on(m, legs, db.up, scale, on_floor);
+    s.on_dance_ground = lodge_on(m, legs, db.up, scale, on_floor, lodge.ground_height);
+    const motion::ClipContacts contacts = motion::detect_contacts(points, m.frame_time_s, legs, db.up, scale);
+    const int k = std::max(1, static_cast<int>(std::lround(seconds_to_frames(1.0 / 30.0, m.frame_time_s))));
+    for (std::size_t i = 0; i < legs.size(); ++i) {
+      s.held.push_back(motion::contact_mask(contacts.feet[i], m.frame_count()));
+      std::vector<double> speed(static_cast<std::size_t>(m.frame_count()), 0.0);
+      for (int f = 0; f + k < m.frame_count(); ++f) {
+        Eigen::Vector3d d = (points.block<1, 3>(f + k, 3 * legs[i].toe_point) - points.block<1, 3>(f, 3 * legs[i].toe_point)).transpose();
+        d[static_cast<int>(db.up)] = 0.0;
+        speed[static_cast<std::size_t>(f)] = d.norm() * scale / frames_to_seconds(k, m.frame_time_s);
+      }
+      s.toe_speed_m_s.push_back(std::move(speed));
+    }
+    out.target += span * s.lodge.ratio;
+    out.ground_offset_cm += span * 100.0 * scale * std::abs(s.lodge.ground_height - lodge.ground_height);
+    sources.emplace(clip, std::move(s));
+  }
+  double total_s = 0.0;
+  for (const auto& entry : output_s) total_s += entry.second;
+  out.target /= total_s;
+  out.ground_offset_cm /= total_s;
+  RenderGrid grid;
+  grid.dt = dt;
+  grid.frames = dance.frame_count();
+  grid.ground = ground_frame(db.up);
+  grid.window.assign(r.segments.size() + 1, 0.0);
+  for (std::size_t k = 1; k < r.segments.size(); ++k) grid.window[k] = r.blend_windows_s[k - 1];
+  const std::vector<FrameMix> mixes = frame_mixes(r.segments, grid);
+  const int ease = static_cast<int>(std::lround(seconds_to_frames(DanceOptions{}.foot_ik_ease_s, dt)));
+  double excess[SkatingCauses::kRegions][SkatingCauses::kSources][2] = {};
+  double deficit[2] = {}, dance_skating[2] = {}, dance_contact[2] = {};
+  double played_contact[2] = {}, played_skating[2] = {}, moved_contact[2] = {}, moved_skating[2] = {};
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    int last_held = -1000000;
+    for (int f = 0; f < grid.frames; ++f) {
+      const FrameMix& m = mixes[static_cast<std::size_t>(f)];
+      const double t = frames_to_seconds(f, dt);
+      const bool blend = m.a != m.b && m.w > 0.0 && m.w < 1.0;
+      bool held = true;
+      for (const auto& [s, w] : {std::pair{m.a, m.a == m.b ? 1.0 : 1.0 - m.w}, std::pair{m.b, m.a == m.b ? 0.0 : m.w}}) {
+        if (!(w > 0.0)) continue;
+        const motion::Motion& clip = db.clips[static_cast<std::size_t>(r.plan.segments[s].clip)].motion;
+        held = held && sources.at(r.plan.segments[s].clip).held[i][static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t))];
+      }
+      if (held) last_held = f;
+      const std::size_t s = m.a != m.b && m.w >= 0.5 ? m.b : m.a;
+      const int clip_index = r.plan.segments[s].clip;
+      const motion::Motion& clip = db.clips[static_cast<std::size_t>(clip_index)].motion;
+      const Source& src = sources.at(clip_index);
+      const std::size_t sf = static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t));
+      const char ss = src.lodge.frame_state[i][sf], ds = lodge.frame_state[i][static_cast<std::size_t>(f)];
+      const char sd = src.on_dance_ground.frame_state[i][sf];
+      moved_contact[i] += sd >= 1 ? 1 : 0;
+      moved_skating[i] += sd == 2 ? 1 : 0;
+      dance_contact[i] += ds >= 1 ? 1 : 0;
+      dance_skating[i] += ds == 2 ? 1 : 0;
+      played_contact[i] += ss >= 1 ? 1 : 0;
+      played_skating[i] += ss == 2 ? 1 : 0;
+      if (ss == 2 && ds != 2) deficit[i] += 1;
+      if (!(ds == 2 && ss != 2)) continue;
+      const double h = 0.5 * dt;
+      const double rate = (map_time(r.segments[s].map, t + h) - map_time(r.segments[s].map, t - h)) / (2.0 * h);
+      const int region = blend ? (held ? 1 : 0) : held ? 2 : f - last_held <= ease ? 3 : 4;
+      const int source = ss == 0 ? 2 : src.toe_speed_m_s[i][sf] * rate > 0.3 ? 0 : 1;
+      excess[region][source][i] += 1;
+    }
+  }
+  const auto share = [&](const double* counts, const double* contacts) {
+    double sum = 0.0;
+    for (int i = 0; i < 2; ++i) sum += contacts[i] > 0 ? counts[i] / contacts[i] : 0.0;
+    return sum / 2.0;
+  };
+  for (int a = 0; a < SkatingCauses::kRegions; ++a)
+    for (int b = 0; b < SkatingCauses::kSources; ++b) out.excess[a][b] = share(excess[a][b], dance_contact);
+  out.deficit = share(deficit, dance_contact);
+  out.dance_from_states = share(dance_skating, dance_contact);
+  out.played = share(played_skating, played_contact);
+  out.played_on_dance_ground = share(moved_skating, moved_contact);
+  out.dance = lodge.ratio;
+  return out;
+}
+
+}  // namespace
+
+// The causes of the skating gap (docs/feet.md, "Why the gap remains"), on Lodge's first-frame grounds and
+// on the motions' floors: printed per dance and as means.
+TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][shared][foot_ik][skating_causes]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  const std::vector<fs::path> songs = shared_songs(shared);
+  REQUIRE(songs.size() >= 8);
+  const char* regions[] = {"blend, one clip in contact", "blend, held", "held", "ease-out", "free"};
+  const char* kinds[] = {"warp-sped", "slow", "no source contact"};
+  std::ostringstream table;
+  table << std::fixed << std::setprecision(3);
+  std::vector<std::pair<std::string, DanceResult>> dances;
+  for (const auto& [folder, suffix] : {std::pair{"bvh", "_poses.bvh"}, std::pair{"bvh-salsa", ".bvh"}}) {
+    test::TempDir dir;
+    const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
+    for (const fs::path& song : songs) {
+      const audio::MusicAnalysis analysis = audio::analyze_music(song);
+      const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+      dances.emplace_back(std::string(folder) + " | " + song.stem().string(),
+                          synthesize_dance(load_clip_database(db.directory, db.index), music));
+    }
+  }
+  for (const bool on_floor : {false, true}) {
+    SkatingCauses total;
+    int met = 0;
+    table << (on_floor ? "\nGrounds: each motion's floor\n" : "Grounds: Lodge's first frame\n")
+          << "| clips | song | target | played | played on the dance's ground | dance | excess | deficit | largest | "
+             "ground offset cm | met |\n";
+    for (const auto& [name, r] : dances) {
+      const SkatingCauses c = skating_causes(r, on_floor);
+      CHECK(c.dance_from_states == Approx(c.dance).margin(1e-12));
+      double excess = 0.0, largest = -1.0;
+      int la = 0, lb = 0;
+      for (int a = 0; a < SkatingCauses::kRegions; ++a)
+        for (int b = 0; b < SkatingCauses::kSources; ++b) {
+          excess += c.excess[a][b];
+          total.excess[a][b] += c.excess[a][b];
+          if (c.excess[a][b] > largest) std::tie(largest, la, lb) = std::tuple{c.excess[a][b], a, b};
+        }
+      const bool ok = c.dance <= 1.1 * c.target + 0.01;
+      met += ok ? 1 : 0;
+      total.deficit += c.deficit;
+      total.target += c.target;
+      total.played += c.played;
+      total.played_on_dance_ground += c.played_on_dance_ground;
+      total.dance += c.dance;
+      total.ground_offset_cm += c.ground_offset_cm;
+      table << "| " << name << " | " << c.target << " | " << c.played << " | " << c.played_on_dance_ground << " | "
+            << c.dance << " | " << excess << " | " << c.deficit << " | " << regions[la] << ", " << kinds[lb] << " ("
+            << largest << ") | " << std::setprecision(1) << c.ground_offset_cm << std::setprecision(3) << " | "
+            << (ok ? "yes" : "no") << " |\n";
+    }
+    const double n = static_cast<double>(dances.size());
+    table << "means over " << dances.size() << " dances: target " << total.target / n << ", played " << total.played / n
+          << ", played on the dance's ground " << total.played_on_dance_ground / n << ", dance " << total.dance / n
+          << ", deficit " << total.deficit / n << ", ground offset " << total.ground_offset_cm / n
+          << " cm; criterion met " << met << "\n| region | warp-sped | slow | no source contact |\n";
+    for (int a = 0; a < SkatingCauses::kRegions; ++a) {
+      table << "| " << regions[a];
+      for (int b = 0; b < SkatingCauses::kSources; ++b) table << " | " << total.excess[a][b] / n;
+      table << " |\n";
+    }
+  }
+  WARN(table.str());
 }
