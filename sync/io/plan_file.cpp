@@ -51,6 +51,20 @@ nlohmann::json variety_json(const VarietyMetrics& v, const std::vector<BeatClip>
           {"longest_repeat_s", v.longest_repeat_s}};
 }
 
+// The feet held across transition `transition` and how each was carried over it (JunctionFootMove).
+nlohmann::json foot_moves_json(const DanceResult& result, int transition) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const JunctionFootMove& m : result.foot_moves)
+    if (m.transition == transition)
+      out.push_back({{"foot", m.foot},
+                     {"move", m.move},
+                     {"distance_m", m.distance_m},
+                     {"start_s", m.start_s},
+                     {"over_s", m.over_s},
+                     {"speed_m_s", std::isfinite(m.speed_m_s) ? nlohmann::json(m.speed_m_s) : nlohmann::json(nullptr)}});
+  return out;
+}
+
 }  // namespace
 
 std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, const PlanJsonContext& context) {
@@ -92,7 +106,8 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
                            {"to_clip", clips[static_cast<std::size_t>(to.clip)].name},
                            {"to_source_beat", to.source_beats.front()},
                            {key::cost, std::isfinite(t.cost) ? json(t.cost) : json(nullptr)},
-                           {"weighted_cost", t.weighted_cost}});
+                           {"weighted_cost", t.weighted_cost},
+                           {"foot_moves", foot_moves_json(result, static_cast<int>(i))}});
   }
   json out = {{key::schema, "cadence-dance-plan"},
               {key::schema_version, 1},

@@ -216,7 +216,9 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
     for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
     for (std::size_t i = 1; i < result.segments.size(); ++i)
       result.junction_times_s.push_back(result.segments[i].start_s + 0.5 * result.blend_windows_s[i - 1]);
-    result.motion = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+    RenderedDance rendered = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+    result.motion = std::move(rendered.motion);
+    result.foot_moves = std::move(rendered.foot_moves);
     result.replans = attempt;
 
     // The junction acceleration ratio (sync/eval/metrics.h), as the alignment check measures it on the

@@ -84,6 +84,8 @@ struct DanceOptions {
   double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
   bool foot_ik = true;                  // hold feet in contact in the played material with leg IK (foot_ik.h)
   double foot_ik_ease_s = 0.1;          // the IK weight's ramps at each contact's ends, s, >= 0
+  double foot_slide_max_m_s = 0.3;      // a held foot a junction put elsewhere slides there over its contact
+                                        // when no faster than this, m/s, >= 0 (0: never; foot_ik.h)
   double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
   int max_replans = 40;                 // re-plans allowed to meet it, >= 0
 };
@@ -95,6 +97,20 @@ struct RenderedSegment {
   double min_speed = 0.0;      // instantaneous playback speed range over its span
   double max_speed = 0.0;
   double held_s = 0.0;         // output time during which the clip had run out (pose held)
+};
+
+// How a foot standing in both clips at a junction was carried over it (sync/synth/foot_ik.h).
+struct JunctionFootMove {
+  int transition = 0;       // index into plan.transitions
+  std::string foot;         // the ankle joint's name
+  std::string move;         // "none": the two clips put it within 1 cm; "slide": slid to where the incoming
+                            // clip puts it over its whole contact; "release": held, and set down where
+                            // the incoming clip puts it after the contact (the slide would be too fast);
+                            // "held to the end": the contact lasts to the dance's end
+  double distance_m = 0.0;  // ground-plane distance between the two places
+  double start_s = 0.0;     // the contact's start, output time
+  double over_s = 0.0;      // the contact's duration
+  double speed_m_s = 0.0;   // distance_m / over_s: the slide's speed
 };
 
 struct DanceResult {
@@ -111,6 +127,7 @@ struct DanceResult {
   double junction_window_s = 0.0;        // the ratio's window: half the widest blend window
   int replans = 0;                       // plans made again to meet the junction bound
   std::vector<std::string> warnings;     // e.g. the bound could not be met
+  std::vector<JunctionFootMove> foot_moves;  // per junction, per foot held across it (empty without foot IK)
   motion::Motion motion;                 // the dance, on database.skeleton
 };
 

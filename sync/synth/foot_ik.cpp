@@ -1,6 +1,8 @@
 #include "sync/synth/foot_ik.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -12,6 +14,9 @@
 namespace cadence::sync {
 
 namespace {
+
+// Two places of one foot closer than this on the ground are the same place, m.
+constexpr double kFeetAgree_m = 0.01;
 
 // The two legs of the output rig, or none when it does not have two that the IK can move.
 std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
@@ -27,12 +32,14 @@ std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
 
 }  // namespace
 
-std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database,
-                                                const DancePlan& plan, const std::vector<RenderedSegment>& segments,
-                                                const RenderGrid& grid, const std::vector<PoseTrack>& tracks,
-                                                const std::vector<int>& first_frame, const DanceOptions& options) {
+DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database, const DancePlan& plan,
+                                const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
+                                const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
+                                const DanceOptions& options) {
   if (!(options.foot_ik_ease_s >= 0.0) || !std::isfinite(options.foot_ik_ease_s))
     throw ParameterError("dance: foot_ik_ease_s=" + std::to_string(options.foot_ik_ease_s) + " must be >= 0");
+  if (!(options.foot_slide_max_m_s >= 0.0) || !std::isfinite(options.foot_slide_max_m_s))
+    throw ParameterError("dance: foot_slide_max_m_s=" + std::to_string(options.foot_slide_max_m_s) + " must be >= 0");
   const motion::Skeleton& skeleton = database.skeleton;
   const std::vector<motion::LegChain> legs = usable_legs(skeleton);
   if (legs.empty() || segments.empty()) return {};
@@ -69,8 +76,14 @@ std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, con
   const int frames = static_cast<int>(output_points.rows());
   const std::vector<FrameMix> mixes = frame_mixes(segments, grid);
   const int ease = static_cast<int>(std::lround(seconds_to_frames(options.foot_ik_ease_s, grid.dt)));
+  const int up = static_cast<int>(database.up);
+  // Per transition (segment s + 1's junction): the output frames of its blend window.
+  std::vector<std::pair<int, int>> blend_frames;
+  for (std::size_t s = 1; s < count; ++s)
+    blend_frames.emplace_back(static_cast<int>(std::ceil(seconds_to_frames(segments[s].start_s, grid.dt) - 1e-9)),
+                              static_cast<int>(std::floor(seconds_to_frames(segments[s].start_s + grid.window[s], grid.dt) + 1e-9)));
 
-  std::vector<motion::FootGoals> goals;
+  DanceFootGoals out;
   for (std::size_t k = 0; k < legs.size(); ++k) {
     const int p = 3 * legs[k].ankle;
     std::vector<char> down(static_cast<std::size_t>(frames), 0);
@@ -100,20 +113,59 @@ std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, con
       natural.block<1, 3>(f, p) = natural.block<1, 3>(f - 1, p) + step.transpose();
     }
     const motion::FootContacts foot{legs[k], motion::contact_intervals(down)};
-    goals.push_back(motion::contact_goals(foot, natural, output_points, ease));
+    motion::FootGoals goals = motion::contact_goals(foot, natural, output_points, ease);
+    for (const motion::ContactInterval& c : foot.contacts) {
+      std::vector<int> crossed;  // the transitions whose blend the run overlaps
+      for (std::size_t j = 0; j < blend_frames.size(); ++j)
+        if (blend_frames[j].first <= c.last_frame && blend_frames[j].second >= c.first_frame) crossed.push_back(static_cast<int>(j));
+      if (crossed.empty()) continue;
+      // Where the goal ends the run against where the output (the incoming clip) has the ankle.
+      const std::size_t end = static_cast<std::size_t>(c.last_frame);
+      Eigen::Vector3d offset = goals.ankle[end] - output_points.block<1, 3>(c.last_frame, p).transpose();
+      offset[up] = 0.0;
+      JunctionFootMove move;
+      move.foot = legs[k].name;
+      move.distance_m = offset.norm() * scale;
+      move.start_s = frames_to_seconds(c.first_frame, grid.dt);
+      move.over_s = frames_to_seconds(c.last_frame - c.first_frame, grid.dt);
+      move.speed_m_s = move.over_s > 0.0 ? move.distance_m / move.over_s : std::numeric_limits<double>::infinity();
+      if (c.last_frame >= frames - 1) {
+        move.move = "held to the end";
+      } else if (move.distance_m < kFeetAgree_m) {
+        move.move = "none";
+      } else if (move.speed_m_s <= options.foot_slide_max_m_s) {
+        move.move = "slide";
+        // Constant speed over the run; then, through the ease, the goal stays on the output's ground path
+        // (only what differs along up is given back).
+        for (int f = c.first_frame; f <= c.last_frame; ++f)
+          goals.ankle[static_cast<std::size_t>(f)] -=
+              (static_cast<double>(f - c.first_frame) / (c.last_frame - c.first_frame)) * offset;
+        for (int f = c.last_frame + 1; f <= std::min(c.last_frame + ease, frames - 1); ++f)
+          for (int axis = 0; axis < 3; ++axis)
+            if (axis != up) goals.ankle[static_cast<std::size_t>(f)][axis] = output_points(f, p + axis);
+      } else {
+        move.move = "release";
+      }
+      for (int j : crossed) {
+        move.transition = j;
+        out.moves.push_back(move);
+      }
+    }
+    out.goals.push_back(std::move(goals));
   }
-  return goals;
+  std::stable_sort(out.moves.begin(), out.moves.end(),
+                   [](const JunctionFootMove& a, const JunctionFootMove& b) { return a.transition < b.transition; });
+  return out;
 }
 
-motion::Motion hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
-                                    const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
-                                    const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
-                                    const DanceOptions& options) {
-  if (!options.foot_ik) return dance;
-  const std::vector<motion::FootGoals> goals =
-      dance_foot_goals(dance, database, plan, segments, grid, tracks, first_frame, options);
-  if (goals.empty()) return dance;
-  return motion::pin_feet(dance, goals, database.up).motion;
+HeldFeet hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
+                              const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
+                              const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
+                              const DanceOptions& options) {
+  if (!options.foot_ik) return {std::move(dance), {}};
+  DanceFootGoals goals = dance_foot_goals(dance, database, plan, segments, grid, tracks, first_frame, options);
+  if (goals.goals.empty()) return {std::move(dance), {}};
+  return {motion::pin_feet(dance, goals.goals, database.up).motion, std::move(goals.moves)};
 }
 
 }  // namespace cadence::sync

@@ -13,6 +13,13 @@
 // run's first foot_ik_ease_s and out over the same time after it (motion::contact_weights), and the
 // root moved along up where a goal lies beyond the leg's reach. Rigs without two legs that pass
 // motion::check_leg are returned unchanged. Figures: docs/feet.md.
+//
+// A foot held across a junction whose two clips put it at different places (issue 17, item 3): at the
+// end of the held run the goal lies off where the incoming clip has the foot. When that ground-plane
+// distance is at least 1 cm and the run does not last to the dance's end, the goal slides there at
+// constant speed over the whole run (the longest contact time, so the slowest speed) when that speed is
+// at most foot_slide_max_m_s; else the foot stays held and the difference is given back after the run,
+// while the foot lifts ("release"). Each such foot and junction is recorded (JunctionFootMove).
 #pragma once
 
 #include <vector>
@@ -28,16 +35,24 @@ namespace cadence::sync {
 
 // The contact goals of the dance's feet (one FootGoals per leg, frames of `dance`), as above. tracks[i]
 // are segment i's aligned poses from output frame first_frame[i] on. Empty when the rig has no two
-// usable legs. Throws ParameterError for foot_ik_ease_s < 0.
-std::vector<motion::FootGoals> dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database,
-                                                const DancePlan& plan, const std::vector<RenderedSegment>& segments,
-                                                const RenderGrid& grid, const std::vector<PoseTrack>& tracks,
-                                                const std::vector<int>& first_frame, const DanceOptions& options);
+// usable legs. Throws ParameterError for foot_ik_ease_s < 0 or foot_slide_max_m_s < 0.
+struct DanceFootGoals {
+  std::vector<motion::FootGoals> goals;
+  std::vector<JunctionFootMove> moves;  // by transition, then leg
+};
+DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database, const DancePlan& plan,
+                                const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
+                                const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
+                                const DanceOptions& options);
 
 // `dance` with its feet held (pin_feet on dance_foot_goals) when options.foot_ik; else `dance` itself.
-motion::Motion hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
-                                    const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
-                                    const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
-                                    const DanceOptions& options);
+struct HeldFeet {
+  motion::Motion motion;
+  std::vector<JunctionFootMove> moves;
+};
+HeldFeet hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
+                              const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
+                              const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
+                              const DanceOptions& options);
 
 }  // namespace cadence::sync

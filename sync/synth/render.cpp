@@ -280,9 +280,9 @@ motion::Motion pin_feet_at_junctions(motion::Motion result, const ClipDatabase& 
 
 }  // namespace
 
-motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
-                            const DanceOptions& options) {
+RenderedDance render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
+                           const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                           const DanceOptions& options) {
   RenderGrid grid;
   grid.dt = output_frame_time_s(database, options);
   grid.frames = output_frame_count(music, grid.dt);
@@ -302,7 +302,8 @@ motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan,
   const PoseTrack out = mix_segments(database.skeleton, segments, grid, tracks, first_frame);
   motion::Motion result =
       pin_feet_at_junctions(poses_to_motion(database.skeleton, out, grid.dt), database, plan, segments, grid, options);
-  return hold_feet_in_contact(std::move(result), database, plan, segments, grid, tracks, first_frame, options);
+  HeldFeet held = hold_feet_in_contact(std::move(result), database, plan, segments, grid, tracks, first_frame, options);
+  return {std::move(held.motion), std::move(held.moves)};
 }
 
 }  // namespace cadence::sync

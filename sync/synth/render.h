@@ -14,9 +14,13 @@ namespace cadence::sync {
 // Renders a plan (see above). Throws ParameterError for bad options.
 std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips, const DancePlan& plan,
                                              const MusicBeats& music, const PlanOptions& options);
-motion::Motion render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
-                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
-                            const DanceOptions& options);
+struct RenderedDance {
+  motion::Motion motion;
+  std::vector<JunctionFootMove> foot_moves;  // foot_ik.h
+};
+RenderedDance render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
+                           const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,
+                           const DanceOptions& options);
 
 // The blend window of each junction (one per transition), s: the longer of blend_window_s and
 // blend_window_beats local motion-beat periods (the output time one source beat takes at the junction:

@@ -11,9 +11,11 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "motion/fk.h"
 #include "motion/synthetic_legs.h"
+#include "sync/io/plan_file.h"
 #include "sync/synth/dance.h"
 #include "sync/synthetic.h"
 
@@ -172,4 +174,138 @@ TEST_CASE("with foot IK a planted foot that the leg cannot reach lowers the root
   CHECK(lowered < 0.07);
   CHECK(raised < 1e-9);
   CHECK(left_ankle_travel(with.motion) < 0.01);
+}
+
+namespace {
+
+// stance_clip whose left foot also lifts (hip and knee flexed, up to about 10 cm) for lift_s of every
+// cycle_s, from phase_s on: between lifts it stands where the clip's stance puts it.
+ClipInput stepping_clip(const std::string& name, double period, double duration, double phase, double stance_rad,
+                        double cycle_s, double lift_s, double phase_s) {
+  ClipInput in = stance_clip(name, period, duration, phase, stance_rad);
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), z = Eigen::Vector3d::UnitZ();
+  constexpr double kBend = 0.12;
+  for (int f = 0; f < in.motion.frame_count(); ++f) {
+    const double u = std::fmod(f / kFps - phase_s + 100.0 * cycle_s, cycle_s) / lift_s;
+    if (u >= 1.0) continue;
+    const double lift = 0.5 * std::sin(std::numbers::pi * u);
+    test::set_rotation(in.motion, f, kLeftHip, about(stance_rad, z) * about(-kBend - lift, x));
+    test::set_rotation(in.motion, f, kLeftKnee, about(2.0 * (kBend + lift), x));
+    test::set_rotation(in.motion, f, kLeftAnkle, about(-kBend - lift, x) * about(-stance_rad, z));
+  }
+  return in;
+}
+
+// Ground-plane (XZ) positions of the left ankle, per frame.
+std::vector<Eigen::Vector3d> left_ankle_on_ground(const motion::Motion& m) {
+  const motion::PointMatrix p = motion::forward_kinematics(m);
+  std::vector<Eigen::Vector3d> out;
+  for (int f = 0; f < m.frame_count(); ++f) {
+    Eigen::Vector3d a = test::point_of(p, f, kLeftAnkle);
+    a.y() = 0.0;
+    out.push_back(a);
+  }
+  return out;
+}
+
+// Largest speed of a path over frames [first, last] (each against the frame before it), m/s.
+double largest_speed(const std::vector<Eigen::Vector3d>& path, int first, int last) {
+  double worst = 0.0;
+  for (int f = std::max(first, 1); f <= std::min<int>(last, static_cast<int>(path.size()) - 1); ++f)
+    worst = std::max(worst, (path[static_cast<std::size_t>(f)] - path[static_cast<std::size_t>(f - 1)]).norm() * kFps);
+  return worst;
+}
+
+std::vector<Eigen::Vector3d> difference(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t i = 0; i < a.size(); ++i) out.push_back(a[i] - b[i]);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a foot the two clips of a junction put at different places slides over its contact or is released",
+          "[sync][dance][foot_ik][foot_moves]") {
+  // The left foot stands at three places 10 cm apart in the three clips and lifts for 0.3 s every 2 s,
+  // so a junction inside a stance asks it to move by up to about 10 cm within a contact of up to 1.7 s.
+  std::vector<ClipInput> inputs;
+  inputs.push_back(stepping_clip("a.bvh", 0.50, 8.0, 0.1, 0.0, 2.0, 0.3, 0.3));
+  inputs.push_back(stepping_clip("b.bvh", 0.52, 8.0, 0.2, 0.12, 2.0, 0.3, 0.9));
+  inputs.push_back(stepping_clip("c.bvh", 0.48, 8.0, 0.0, -0.12, 2.0, 0.3, 0.5));
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.plan.variety = 1.0;
+  options.max_junction_acceleration_ratio = 0.0;  // one plan for every setting below
+  options.pin_feet = false;  // the junctions' root shift would carry the stance over by itself
+  const DanceResult slid = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_slide_max_m_s = 0.0;
+  const DanceResult released = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = false;
+  const DanceResult free = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = true;
+  REQUIRE(clips_played(slid).size() > 1);
+  REQUIRE(same_plan(slid, released));
+  REQUIRE(same_plan(slid, free));
+  REQUIRE(slid.foot_moves.size() == released.foot_moves.size());
+  REQUIRE(free.foot_moves.empty());
+  // Where the IK puts the ankle against where the incoming clip has it.
+  const std::vector<Eigen::Vector3d> material = left_ankle_on_ground(free.motion), slid_path = left_ankle_on_ground(slid.motion);
+  const std::vector<Eigen::Vector3d> slid_gap = difference(slid_path, material),
+                                     released_gap = difference(left_ankle_on_ground(released.motion), material);
+  int slides = 0;
+  for (std::size_t i = 0; i < slid.foot_moves.size(); ++i) {
+    const JunctionFootMove& s = slid.foot_moves[i];
+    const JunctionFootMove& r = released.foot_moves[i];
+    INFO("transition " << s.transition << " " << s.foot << ": " << s.move << " " << s.distance_m << " m over "
+                       << s.over_s << " s at " << s.speed_m_s << " m/s");
+    CHECK(s.transition >= 0);
+    CHECK(s.transition < static_cast<int>(slid.plan.transitions.size()));
+    CHECK(r.transition == s.transition);
+    CHECK(r.move != "slide");
+    if (s.move == "none") CHECK(s.distance_m < 0.01);
+    if (s.move != "slide") continue;
+    ++slides;
+    CHECK(r.move == "release");
+    CHECK(s.distance_m >= 0.01);
+    CHECK(s.speed_m_s <= 0.3);
+    CHECK(s.speed_m_s == Approx(s.distance_m / s.over_s));
+    // In contact the foot moves at about the slide's constant speed (the material's own foot is still) and
+    // ends the contact where the incoming clip has it; released instead, it ends the contact the whole
+    // distance away and is set down within the ease after it.
+    const int first = static_cast<int>(std::lround(s.start_s * kFps));
+    const int last = first + static_cast<int>(std::lround(s.over_s * kFps));
+    const int ease = static_cast<int>(std::lround(options.foot_ik_ease_s * kFps));
+    const double in_contact = largest_speed(slid_path, first + 1, last);
+    const double slid_end = slid_gap[static_cast<std::size_t>(last)].norm();
+    const double released_end = released_gap[static_cast<std::size_t>(last)].norm();
+    const double slid_after = largest_speed(slid_gap, last + 1, last + ease + 1);
+    const double released_after = largest_speed(released_gap, last + 1, last + ease + 1);
+    INFO("ankle ground speed in contact " << in_contact << " m/s; off the incoming clip's place at the contact's end: slid "
+                                          << slid_end << " m, released " << released_end << " m; set down at up to "
+                                          << slid_after << " / " << released_after << " m/s");
+    CHECK(in_contact <= 1.5 * s.speed_m_s + 0.02);
+    CHECK(slid_end < 0.002);
+    CHECK(released_end > 0.5 * s.distance_m);
+    CHECK(slid_after < 0.01);
+    CHECK(released_after > 0.5 * s.distance_m / options.foot_ik_ease_s);
+  }
+  CHECK(slides >= 1);
+
+  SECTION("the plan JSON names the move of each foot held across a junction") {
+    const nlohmann::json plan = nlohmann::json::parse(dance_plan_json(slid, music, PlanJsonContext{}));
+    std::size_t listed = 0;
+    for (const nlohmann::json& t : plan.at("transitions")) {
+      for (const nlohmann::json& m : t.at("foot_moves")) {
+        CHECK(m.at("foot").get<std::string>() == "lankle");
+        CHECK(std::set<std::string>{"none", "slide", "release", "held to the end"}.count(m.at("move").get<std::string>()) == 1);
+        ++listed;
+      }
+    }
+    CHECK(listed == slid.foot_moves.size());
+  }
+  SECTION("a negative slide speed is refused") {
+    options.foot_slide_max_m_s = -0.1;
+    CHECK_THROWS_WITH(synthesize_dance(select_usable_clips(inputs), music, options), Catch::Contains("foot_slide_max_m_s"));
+  }
 }
