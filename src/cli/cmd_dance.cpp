@@ -48,6 +48,10 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
   sub.add_flag("--no-foot-ik", options.no_foot_ik,
                "do not hold feet in contact with leg IK through the blends and time warps");
+  sub.add_option("--foot-slide-max", options.foot_slide_max_m_s,
+                 "a held foot that a junction's two clips put at different places slides there over its contact "
+                 "when no faster than this, m/s (0: set down after the contact)")
+      ->capture_default_str()->check(CLI::Range(0.0, 10.0));
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses; clips of other rigs are retargeted onto it (default: the rig whose usable clips hold the most motion beats)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
   sub.add_option("--blend", options.blend, "also write a ready Blender scene of the dance (as `cadence scene`)");
@@ -132,6 +136,7 @@ int run_dance(const DanceCliOptions& options) {
   dance.blend_window_s = options.blend_window_s;
   dance.blend_window_beats = options.blend_window_beats;
   dance.foot_ik = !options.no_foot_ik;
+  dance.foot_slide_max_m_s = options.foot_slide_max_m_s;
   const sync::DanceResult result = sync::synthesize_dance(std::move(db), music, dance);
   for (const std::string& w : result.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -185,7 +190,8 @@ int run_dance(const DanceCliOptions& options) {
             << " beats, " << analysis.duration_s << " s\n";
   std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check)
             << sync::skating_summary(sync::measure_skating_figures(written, motion::guess_world_up_axis(written)),
-                                     sync::source_skating_figures(result));
+                                     sync::source_skating_figures(result))
+            << sync::foot_moves_summary(result.foot_moves);
   std::cout << "wrote " << output.string() << " and " << plan_path.string()
             << (options.report.empty() ? std::string() : " and " + options.report) << "\n";
   if (!options.blend.empty()) std::cout << "wrote " << options.blend << ": " << scene_summary << "\n";

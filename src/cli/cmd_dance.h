@@ -31,6 +31,7 @@ struct DanceCliOptions {
   double blend_window_s = 0.3;
   double blend_window_beats = 0.75;  // the window spans at least this many local motion-beat periods
   bool no_foot_ik = false;       // leave feet in contact as the blends put them (sync/synth/foot_ik.h)
+  double foot_slide_max_m_s = 0.0;  // DanceOptions::foot_slide_max_m_s
   std::string report;            // optional HTML alignment report (sync/preview/report.h), as `cadence report`
   std::string blend;             // optional Blender scene (cli/blend_scene.h), as `cadence scene`
   std::string blender;           // --blender PATH for --blend; empty: `blender` on PATH

@@ -739,6 +739,23 @@ SkatingFigures source_skating_figures(const DanceResult& dance) {
   return out;
 }
 
+std::string foot_moves_summary(const std::vector<JunctionFootMove>& moves) {
+  if (moves.empty()) return {};
+  std::map<std::string, int> count;
+  double fastest = 0.0;
+  for (const JunctionFootMove& m : moves) {
+    ++count[m.move];
+    if (m.move == "slide") fastest = std::max(fastest, m.speed_m_s);
+  }
+  std::ostringstream out;
+  out << "feet held across junctions: " << count["slide"] << " slid";
+  if (count["slide"] > 0) out << " (up to " << fixed(fastest, 2) << " m/s)";
+  out << ", " << count["release"] << " released, " << count["none"] << " in place";
+  if (count["held to the end"] > 0) out << ", " << count["held to the end"] << " held to the end";
+  out << "\n";
+  return out.str();
+}
+
 std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources) {
   const auto number = [](double x) { return std::isfinite(x) ? fixed(x, 3) : std::string("n/a"); };
   const bool has_sources = std::isfinite(sources.ratio) || std::isfinite(sources.pfc);

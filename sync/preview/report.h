@@ -86,6 +86,10 @@ SkatingFigures source_skating_figures(const DanceResult& dance);
 // One line for the terminal: "foot skating: ratio D (sources S), PFC D (sources S), N contact frames".
 std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources);
 
+// "feet held across junctions: 2 slid (up to 0.04 m/s), 1 released, 3 in place\n" (DanceResult::foot_moves);
+// empty without moves.
+std::string foot_moves_summary(const std::vector<JunctionFootMove>& moves);
+
 // The character's mean facing direction in the ground plane: the sum over frames and both feet of the
 // ankle-to-toe direction projected on the ground (a heading mean that long stretches facing one way
 // dominate), normalized; world axes, unit length. Zero when the rig has not two legs or the sum

@@ -84,8 +84,9 @@ struct DanceOptions {
   double contact_speed_fraction = 0.5;    // ... moving slower than this * body height per second
   bool foot_ik = true;                  // hold feet in contact in the played material with leg IK (foot_ik.h)
   double foot_ik_ease_s = 0.1;          // the IK weight's ramps at each contact's ends, s, >= 0
-  double foot_slide_max_m_s = 0.3;      // a held foot a junction put elsewhere slides there over its contact
-                                        // when no faster than this, m/s, >= 0 (0: never; foot_ik.h)
+  double foot_slide_max_m_s = 0.0;      // a held foot a junction put elsewhere slides there over its contact
+                                        // when no faster than this, m/s, >= 0 (0: never, it is set down
+                                        // after the contact; foot_ik.h, docs/feet.md)
   double max_junction_acceleration_ratio = 2.0;  // junction peak / source p99 bound, > 0 (0: unchecked)
   int max_replans = 40;                 // re-plans allowed to meet it, >= 0
 };

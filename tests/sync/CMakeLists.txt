@@ -30,6 +30,13 @@ add_test(NAME cli_dance_no_foot_ik
           --seed 1 --no-foot-ik)
 set_tests_properties(cli_dance_no_foot_ik PROPERTIES
   PASS_REGULAR_EXPRESSION "foot skating \\(Lodge ratio, EDGE PFC\\): ratio [0-9.]+ \\(sources [0-9.]+\\), PFC [0-9.]+ \\(sources [0-9.]+\\)")
+# A foot held across a junction slides over its contact with --foot-slide-max; the summary counts the moves.
+add_test(NAME cli_dance_foot_slide
+  COMMAND cadence dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+          --index ${CMAKE_CURRENT_BINARY_DIR}/dance_slide_index.json -o ${CMAKE_CURRENT_BINARY_DIR}/dance_slide.bvh
+          --seed 1 --foot-slide-max 0.3)
+set_tests_properties(cli_dance_foot_slide PROPERTIES
+  PASS_REGULAR_EXPRESSION "feet held across junctions: [1-9][0-9]* slid \\(up to 0\\.[0-9]+ m/s\\), [0-9]+ released")
 add_test(NAME cli_dance_bad_music
   COMMAND cadence dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.beats --db ${PROJECT_SOURCE_DIR}/examples/db
           --index ${CMAKE_CURRENT_BINARY_DIR}/dance_index.json -o ${CMAKE_CURRENT_BINARY_DIR}/bad.bvh)

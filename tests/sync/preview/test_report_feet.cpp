@@ -96,3 +96,17 @@ TEST_CASE("the report's timeline holds each foot's contacts", "[sync][report][fe
   const motion::Motion stick = test::swing_motion(test::stick_skeleton(), 0.5, 2.0, 30.0);
   CHECK(make_report_input(stick, beats, nullptr, nullptr).contacts.empty());
 }
+
+TEST_CASE("the summary counts how the feet held across junctions were carried over", "[sync][report][feet]") {
+  CHECK(foot_moves_summary({}).empty());
+  std::vector<JunctionFootMove> moves(4);
+  moves[0].move = "slide";
+  moves[0].speed_m_s = 0.04;
+  moves[1].move = "slide";
+  moves[1].speed_m_s = 0.12;
+  moves[2].move = "release";
+  moves[3].move = "none";
+  CHECK(foot_moves_summary(moves) == "feet held across junctions: 2 slid (up to 0.12 m/s), 1 released, 1 in place\n");
+  moves[3].move = "held to the end";
+  CHECK_THAT(foot_moves_summary(moves), Catch::Contains("0 in place, 1 held to the end"));
+}

@@ -238,6 +238,7 @@ TEST_CASE("a foot the two clips of a junction put at different places slides ove
   options.plan.variety = 1.0;
   options.max_junction_acceleration_ratio = 0.0;  // one plan for every setting below
   options.pin_feet = false;  // the junctions' root shift would carry the stance over by itself
+  options.foot_slide_max_m_s = 0.3;
   const DanceResult slid = synthesize_dance(select_usable_clips(inputs), music, options);
   options.foot_slide_max_m_s = 0.0;
   const DanceResult released = synthesize_dance(select_usable_clips(inputs), music, options);
