@@ -577,7 +577,11 @@ SkatingFigures skating_figures_of_points(const motion::Motion& motion, const mot
   SkatingFigures out;
   if (legs.size() != 2 || motion.frame_count() == 0) return out;
   const double scale = motion::metres_per_unit(motion.skeleton, legs);
-  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale);
+  // On the motion's floor, not Lodge's first-frame toe height: a dance and its sources are then judged on
+  // grounds of the same kind (docs/feet.md, "Why the gap remains").
+  motion::SkatingOptions options;
+  options.ground_height = motion::clip_ground_height(points, legs, up);
+  const motion::SkatingRatio ratio = motion::measure_skating_ratio(points, motion.frame_time_s, legs, up, scale, options);
   out.ratio = ratio.ratio;
   out.contact_frames = 0.0;
   for (std::size_t n : ratio.contact_frames) out.contact_frames += static_cast<double>(n);
@@ -733,6 +737,23 @@ SkatingFigures source_skating_figures(const DanceResult& dance) {
   }
   if (pfc_weight > 0.0) out.pfc = pfc / pfc_weight;
   return out;
+}
+
+std::string foot_moves_summary(const std::vector<JunctionFootMove>& moves) {
+  if (moves.empty()) return {};
+  std::map<std::string, int> count;
+  double fastest = 0.0;
+  for (const JunctionFootMove& m : moves) {
+    ++count[m.move];
+    if (m.move == "slide") fastest = std::max(fastest, m.speed_m_s);
+  }
+  std::ostringstream out;
+  out << "feet held across junctions: " << count["slide"] << " slid";
+  if (count["slide"] > 0) out << " (up to " << fixed(fastest, 2) << " m/s)";
+  out << ", " << count["release"] << " released, " << count["none"] << " in place";
+  if (count["held to the end"] > 0) out << ", " << count["held to the end"] << " held to the end";
+  out << "\n";
+  return out.str();
 }
 
 std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources) {

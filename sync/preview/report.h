@@ -66,7 +66,8 @@ struct ReportJunctions {
 };
 
 // Foot skating by the measures of motion/foot_skating.h: Lodge's skating ratio (skating over contact
-// frames, the mean of the two feet) and EDGE's PFC (low is better), on world positions scaled to metres
+// frames, the mean of the two feet; the ground is the motion's floor, motion::clip_ground_height, not
+// Lodge's first-frame toe height) and EDGE's PFC (low is better), on world positions scaled to metres
 // by the rig's leg length. NaN when the rig has not two legs (motion::find_legs).
 struct SkatingFigures {
   double ratio = kNaN;
@@ -84,6 +85,10 @@ SkatingFigures source_skating_figures(const DanceResult& dance);
 
 // One line for the terminal: "foot skating: ratio D (sources S), PFC D (sources S), N contact frames".
 std::string skating_summary(const SkatingFigures& motion, const SkatingFigures& sources);
+
+// "feet held across junctions: 2 slid (up to 0.04 m/s), 1 released, 3 in place\n" (DanceResult::foot_moves);
+// empty without moves.
+std::string foot_moves_summary(const std::vector<JunctionFootMove>& moves);
 
 // The character's mean facing direction in the ground plane: the sum over frames and both feet of the
 // ankle-to-toe direction projected on the ground (a heading mean that long stretches facing one way
