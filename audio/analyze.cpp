@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "audio/audio_file.h"
+#include "audio/structure.h"
 #include "core/error.h"
 
 namespace cadence::audio {
@@ -92,6 +93,20 @@ void finish_analysis(MusicAnalysis& out, OnsetProcessor& onset, WaveformAccumula
 
 }  // namespace
 
+std::vector<std::string> section_names(const std::vector<Section>& sections) {
+  std::vector<std::string> names;
+  std::vector<int> seen;
+  for (const Section& s : sections) {
+    const std::size_t label = static_cast<std::size_t>(std::max(s.label, 0));
+    if (seen.size() <= label) seen.resize(label + 1, 0);
+    std::string name(1, label < 26 ? static_cast<char>('A' + label) : 'S');
+    if (label >= 26) name += std::to_string(label);
+    name.append(static_cast<std::size_t>(seen[label]++), '\'');
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
 MusicAnalysis analyze_music(const std::filesystem::path& path, const AnalyzeOptions& options) {
   validate(options);
   const AudioInfo probe = probe_audio(path);
@@ -107,6 +122,7 @@ MusicAnalysis analyze_music(const std::filesystem::path& path, const AnalyzeOpti
   out.channels = info.channels;
   out.format = info.format;
   finish_analysis(out, onset, wave, options, path.string());
+  if (options.sections) out.sections = analyze_structure_file(path, out).sections;
   return out;
 }
 
@@ -123,6 +139,7 @@ MusicAnalysis analyze_samples(std::span<const float> mono, double sample_rate_hz
   out.channels = 1;
   out.format = "samples";
   finish_analysis(out, onset, wave, options, name);
+  if (options.sections) out.sections = analyze_structure(mono, sample_rate_hz, out).sections;
   return out;
 }
 

@@ -3,6 +3,7 @@
 // in blocks (memory does not grow with the file's length beyond the per-frame results).
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <span>
 #include <string>
@@ -19,10 +20,26 @@ constexpr double kNoSteadyBeatConfidence = 0.4;
 
 struct AnalyzeOptions {
   OnsetOptions onset;
+  bool sections = false;                 // also find the song's sections (structure.h, default options;
+                                         // analyze_music decodes the file a second time for them)
   BeatOptions beats;                     // beats.tempo holds min/max BPM and the hint
   double waveform_points_per_s = 100.0;  // waveform summary resolution, [1, 1000]
   double silence_dbfs = -90.0;           // peak level below which the file counts as silence
 };
+
+// One section of a song (audio/structure.h finds them).
+struct Section {
+  double start_s = 0.0;              // the first section starts at 0, the last ends at the duration
+  double end_s = 0.0;
+  std::size_t first_beat = 0;        // index into the analysis' beats of the first beat inside it
+  std::size_t beat_count = 0;
+  int label = 0;                     // 0, 1, 2, ... in order of first appearance (0 = "A")
+  int repeat_of = -1;                // index of the first section with this label; -1 for a first occurrence
+};
+
+// Display names of sections in order: the label's letter (0 = "A", ..., 25 = "Z", then "S26", ...) and
+// one prime per earlier section with the same label (A, B, A', B', A'').
+std::vector<std::string> section_names(const std::vector<Section>& sections);
 
 // Peak envelope for drawing: peak[i] = max |x| over the samples of bucket i (bucket i covers
 // [i, i + 1) / points_per_s seconds), full scale = 1.
@@ -49,6 +66,8 @@ struct MusicAnalysis {
   std::string format;                     // libsndfile's description of the file format
   OnsetEnvelope envelope;                 // the onset envelope the beats were tracked on
   WaveformSummary waveform;
+  std::vector<Section> sections;          // with AnalyzeOptions::sections: cover [0, duration_s) in order
+                                          // (one section without beats); else empty
   std::vector<std::string> warnings;      // e.g. "song.wav: silent (peak -inf dBFS): no tempo, no beats"
 };
 

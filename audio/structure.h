@@ -84,15 +84,7 @@ struct BeatFeatures {
   Eigen::MatrixXd rhythm;            // beats x lags, mean-removed unit rows (zero rows without onsets)
 };
 
-struct Section {
-  double start_s = 0.0;              // the first section starts at 0, the last ends at the duration
-  double end_s = 0.0;
-  std::size_t first_beat = 0;        // index into the analysis' beats of the first beat inside it
-  std::size_t beat_count = 0;
-  int label = 0;                     // 0, 1, 2, ... in order of first appearance (0 = "A")
-  int repeat_of = -1;                // index of the first section with this label; -1 for a first occurrence
-};
-
+// Section: audio/analyze.h (MusicAnalysis::sections holds the same).
 struct MusicStructure {
   std::vector<Section> sections;        // cover [0, duration_s) without gap; one section if nothing is found
   std::vector<double> boundary_times_s; // starts of sections 1.. (bar starts), ascending

@@ -3,6 +3,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -28,11 +29,36 @@ nlohmann::json analysis_json(const audio::MusicAnalysis& a, const std::string& f
                       {"channels", a.channels},
                       {"format", a.format},
                       {"warnings", a.warnings}};
+  nlohmann::json sections = nlohmann::json::array();
+  const std::vector<std::string> names = audio::section_names(a.sections);
+  std::vector<double> boundaries_s;
+  for (std::size_t i = 0; i < a.sections.size(); ++i) {
+    const audio::Section& s = a.sections[i];
+    sections.push_back({{"name", names[i]},
+                        {"label", s.label},
+                        {"repeat_of", s.repeat_of},
+                        {"start_s", s.start_s},
+                        {"end_s", s.end_s},
+                        {"first_beat", s.first_beat},
+                        {"beat_count", s.beat_count}});
+    if (i > 0) boundaries_s.push_back(s.start_s);
+  }
+  j["sections"] = std::move(sections);
+  j["section_boundaries_s"] = boundaries_s;
   if (with_envelope) {
     j["envelope"] = {{"frames_per_s", a.envelope.frames_per_s}, {"values", a.envelope.values}};
     j["waveform"] = {{"points_per_s", a.waveform.points_per_s}, {"peak", a.waveform.peak}};
   }
   return j;
+}
+
+std::string sections_summary(const audio::MusicAnalysis& a) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << "sections: " << a.sections.size();
+  const std::vector<std::string> names = audio::section_names(a.sections);
+  for (std::size_t i = 0; i < names.size(); ++i)
+    out << (i == 0 ? " (" : ", ") << names[i] << " at " << a.sections[i].start_s << " s" << (i + 1 == names.size() ? ")" : "");
+  return out.str();
 }
 
 void setup_analyze(CLI::App& sub, AnalyzeCmdOptions& o) {
@@ -59,6 +85,7 @@ int run_analyze(const AnalyzeCmdOptions& o) {
   options.beats.tempo.min_bpm = o.min_bpm;
   options.beats.tempo.max_bpm = o.max_bpm;
   options.beats.tempo.tempo_hint_bpm = o.tempo_hint_bpm;
+  options.sections = true;
   if (!o.json_path.empty() && o.json_path != "-") refuse_same_file(o.json_path, o.music);
   if (!o.beats_path.empty()) refuse_same_file(o.beats_path, o.music);
   for (const std::string& path : o.markers_paths) {
@@ -90,6 +117,7 @@ int run_analyze(const AnalyzeCmdOptions& o) {
   std::cout << ", confidence " << a.confidence;
   if (a.confidence < audio::kNoSteadyBeatConfidence) std::cout << " (no steady beat)";
   std::cout << ", " << std::setprecision(3) << a.duration_s << " s\n";
+  std::cout << sections_summary(a) << "\n";
   return kExitOk;
 }
 

@@ -1,7 +1,8 @@
 // `cadence analyze MUSIC [--json OUT] [--beats OUT.txt] [--envelope] [--min-bpm B] [--max-bpm B]
 // [--tempo-hint B]`: music analysis (audio/analyze.h). Prints the tempo and the beat count; --json writes
 // tempo_bpm, beat_times_s, downbeat_times_s, beats_per_bar, beat_strength, tempo curve, duration_s,
-// sample_rate_hz, channels (and, with --envelope, the onset envelope and the waveform summary);
+// sample_rate_hz, channels, sections (name, label, repeat_of, start_s, end_s, first_beat, beat_count;
+// audio/structure.h) and section_boundaries_s (and, with --envelope, the onset envelope and the waveform summary);
 // --beats writes one beat time in seconds per line; --markers OUT.txt|OUT.csv the beat markers
 // (cli/markers.h: an Audacity label track, or CSV with frames at --fps). Outputs are written
 // atomically, never over MUSIC.
@@ -36,5 +37,8 @@ Command add_analyze(CLI::App& app);
 
 // The JSON document (keys carry units). with_envelope adds "envelope" and "waveform".
 nlohmann::json analysis_json(const audio::MusicAnalysis& analysis, const std::string& file, bool with_envelope);
+
+// "sections: 3 (A at 0.00 s, B at 10.58 s, A' at 17.65 s)": the summary's sections line.
+std::string sections_summary(const audio::MusicAnalysis& analysis);
 
 }  // namespace cadence::cli

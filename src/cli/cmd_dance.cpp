@@ -103,7 +103,9 @@ int run_dance(const DanceCliOptions& options) {
     check_blend_scene_setup(options.blend, scene);  // before the long work: Blender and the script exist
   }
 
-  const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
+  audio::AnalyzeOptions analyze;
+  analyze.sections = true;  // for the planner's structure terms and the report's section bands
+  const audio::MusicAnalysis analysis = audio::analyze_music(music_path, analyze);
   for (const std::string& w : analysis.warnings) std::cerr << "warning: " << w << "\n";
   if (analysis.beat_times_s.size() < 2)
     throw Error(music_path.string() + ": " + std::to_string(analysis.beat_times_s.size()) +

@@ -48,7 +48,11 @@ int run_report(const ReportCommandOptions& options) {
 
   const motion::Motion motion = motion::read_bvh(options.motion);
   std::optional<audio::MusicAnalysis> music;
-  if (!options.music.empty()) music = audio::analyze_music(options.music);
+  if (!options.music.empty()) {
+    audio::AnalyzeOptions analyze;
+    analyze.sections = true;  // the timeline's section bands
+    music = audio::analyze_music(options.music, analyze);
+  }
   sync::ReportInput input = sync::prepare_report_input(motion, music ? &*music : nullptr);
   input.title = "Cadence report: " + fs::path(options.motion).filename().string();
   input.motion_label = options.motion;

@@ -497,6 +497,17 @@ std::string render_report_html(const ReportInput& input, const ReportMetrics& me
                      {"downbeats_s", rounded_times(input.music_downbeats_s)},
                      {"wave", decimated_curve(input.waveform_peak, options.max_curve_points)},
                      {"onset", decimated_curve(input.onset_envelope, options.max_curve_points)}};
+    json sections = json::array();
+    const std::vector<std::string> names = audio::section_names(input.music_sections);
+    for (std::size_t i = 0; i < input.music_sections.size(); ++i) {
+      const audio::Section& sec = input.music_sections[i];
+      sections.push_back({{"name", names[i]},
+                          {"label", sec.label},
+                          {"repeat_of", sec.repeat_of},
+                          {"start_s", round_time(sec.start_s)},
+                          {"end_s", round_time(sec.end_s)}});
+    }
+    data["music"]["sections"] = std::move(sections);
     json offsets_ms = json::array();
     for (double d : metrics.alignment.offsets_s) offsets_ms.push_back(number_or_null(round_to(1000.0 * d, 0.1)));
     data["offsets_ms"] = std::move(offsets_ms);
@@ -647,6 +658,7 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
     in.music_tempo_bpm = music->tempo_bpm;
     in.music_beats_s = music->beat_times_s;
     in.music_downbeats_s = music->downbeat_times_s;
+    in.music_sections = music->sections;
     if (music->waveform.points_per_s > 0.0) {
       // Bucket i covers [i, i + 1) / points_per_s: drawn at its centre.
       in.waveform_peak.step_s = 1.0 / music->waveform.points_per_s;

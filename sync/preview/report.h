@@ -3,7 +3,7 @@
 // terminal summary. See docs/report.md for the page, the metrics and their parameters.
 //
 // The page holds: timelines on a shared zoomable time axis (music waveform and onset envelope with beats
-// and downbeats; the motion's connected ST-PCA curve with its beats; per-beat offsets in ms colored by
+// and downbeats; the song's sections as labelled bands; the motion's connected ST-PCA curve with its beats; per-beat offsets in ms colored by
 // size; the plan's segments as blocks; the speed ratio with its allowed band); a stick figure (front and
 // side views) that plays in sync with an <audio> element, flashing on music and motion beats, with a
 // playhead, play/pause and scrubbing; and a metrics table with each definition and parameter.
@@ -122,6 +122,8 @@ struct ReportInput {
   std::vector<double> music_downbeats_s;  // subset of music_beats_s, may be empty
   SampledCurve waveform_peak;             // peak |sample| per bucket, full scale 1
   SampledCurve onset_envelope;            // onset strength, dimensionless
+  std::vector<audio::Section> music_sections;  // the song's sections (audio/structure.h), in order; may be
+                                               // empty; drawn as labelled bands (A, B, A', ...)
 
   // Motion (the output BVH, or the clip previewed).
   double frame_time_s = 0.0;              // > 0

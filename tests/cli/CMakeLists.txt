@@ -12,6 +12,7 @@ add_executable(tests_cli
   test_markers.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/markers.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_analyze.cpp
+  test_analyze.cpp
   test_scene.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/blend_scene.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_scene.cpp

@@ -297,3 +297,30 @@ TEST_CASE("the report names the ST-PCA window the detector used", "[sync][report
   fixed.window_s = 0.5;
   CHECK_THAT(prepare_report_input(m, nullptr, fixed).motion_beat_method, Catch::Contains("window 0.50 s"));
 }
+
+TEST_CASE("the page draws the song's sections as labelled bands", "[sync][report][sections]") {
+  ReportInput in = synthetic_input();
+  const ReportMetrics plain = compute_report_metrics(in);
+  CHECK(page_data(render_report_html(in, plain))["music"]["sections"].empty());
+  in.music_sections.resize(3);
+  const double bounds[] = {0.0, 2.25, 4.25, 8.0};
+  const int labels[] = {0, 1, 0};
+  for (std::size_t i = 0; i < 3; ++i) {
+    in.music_sections[i].start_s = bounds[i];
+    in.music_sections[i].end_s = bounds[i + 1];
+    in.music_sections[i].label = labels[i];
+  }
+  in.music_sections[2].repeat_of = 0;
+  const std::string html = render_report_html(in, compute_report_metrics(in));
+  const json sections = page_data(html)["music"]["sections"];
+  REQUIRE(sections.size() == 3);
+  CHECK(sections[0]["name"] == "A");
+  CHECK(sections[1]["name"] == "B");
+  CHECK(sections[2]["name"] == "A'");
+  CHECK(sections[2]["repeat_of"] == 0);
+  CHECK(sections[1]["start_s"].get<double>() == Approx(2.25));
+  CHECK(sections[2]["end_s"].get<double>() == Approx(8.0));
+  // The timeline has a track that draws one band per section.
+  CHECK_THAT(html, Contains("addTrack('sections', 'Sections'"));
+  CHECK_THAT(html, Contains("section-band"));
+}
