@@ -42,7 +42,7 @@ Timing run_once(const fs::path& song, const fs::path& db, const motion::MotionIn
   const double t1 = now_s();
   sync::ClipDatabase database = sync::load_clip_database(db, index);
   const double t2 = now_s();
-  const sync::MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+  const sync::MusicBeats music = sync::music_beats_of(analysis);
   const sync::DanceResult result = sync::synthesize_dance(std::move(database), music);
   const double t3 = now_s();
   motion::write_bvh(result.motion, out);

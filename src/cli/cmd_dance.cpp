@@ -40,6 +40,11 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--variety", options.variety,
                  "cost per second of source material the dance already played (0: alignment only)")
       ->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  sub.add_option("--junction-weight", options.junction_weight,
+                 "cost of a junction off a bar start (half of it on a bar start inside a section, none at a section start)")
+      ->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  sub.add_flag("--repeat-sections", options.repeat_sections,
+               "a section that repeats an earlier one (a chorus) dances the same source frames as its first occurrence");
   sub.add_option("--blend-window-s", options.blend_window_s,
                  "shortest junction blend window, s: the blend begins at the junction beat and runs over this window after it (at least --blend-window-beats local motion-beat periods)")
       ->capture_default_str()->check(CLI::Range(0.02, 2.0));
@@ -110,7 +115,7 @@ int run_dance(const DanceCliOptions& options) {
   if (analysis.beat_times_s.size() < 2)
     throw Error(music_path.string() + ": " + std::to_string(analysis.beat_times_s.size()) +
                 " beats detected; a dance needs at least 2");
-  sync::MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+  const sync::MusicBeats music = sync::music_beats_of(analysis);
 
   const fs::path index_path = options.index.empty() ? database / "index.json" : fs::path(options.index);
   refuse_same_file(index_path, music_path);
@@ -130,6 +135,8 @@ int run_dance(const DanceCliOptions& options) {
   dance.plan.max_speed_change = options.max_speed_change;
   dance.plan.seed = options.seed;
   dance.plan.variety = options.variety;
+  dance.plan.junction_weight = options.junction_weight;
+  dance.plan.repeat_sections = options.repeat_sections;
   if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
   dance.blend_window_s = options.blend_window_s;
   dance.blend_window_beats = options.blend_window_beats;

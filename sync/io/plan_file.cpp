@@ -131,8 +131,48 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
   out["usable_clip_rigs"] = json::array();
   for (std::size_t c = 0; c < clips.size() && c < db.clip_rigs.size() && c < db.retargeted.size(); ++c)
     out["usable_clip_rigs"].push_back({{"rig", db.rigs[static_cast<std::size_t>(db.clip_rigs[c])]}, {"retargeted", db.retargeted[c]}});
+  json sections = json::array();
+  for (std::size_t i = 0; i < music.sections.size(); ++i) {
+    const MusicSection& sec = music.sections[i];
+    json entry = {{"first_beat", sec.first_beat},
+                  {"beat_count", sec.beat_count},
+                  {"start_s", music.beat_times_s[static_cast<std::size_t>(sec.first_beat)]},
+                  {"repeat_of", sec.repeat_of},
+                  {"copied_beats", nullptr}};
+    for (const PlanRepeat& r : result.plan.repeated_sections)
+      if (r.section == static_cast<int>(i))
+        entry["copied_beats"] = {{"first_beat", r.first_beat}, {"source_first_beat", r.source_first_beat}, {"beats", r.beats}};
+    sections.push_back(std::move(entry));
+  }
+  out["music"]["sections"] = std::move(sections);
+  int on_bar = 0, on_section = 0;
+  for (const PlanTransition& t : result.plan.transitions) {
+    on_bar += std::binary_search(music.bar_start_beats.begin(), music.bar_start_beats.end(), t.music_beat) ? 1 : 0;
+    for (const MusicSection& sec : music.sections) on_section += sec.first_beat == t.music_beat ? 1 : 0;
+  }
+  out["junctions_on_bar_starts"] = on_bar;
+  out["junctions_on_section_starts"] = on_section;
   if (!context.alignment_json.empty()) out["alignment"] = json::parse(context.alignment_json);
   return out.dump(2) + "\n";
+}
+
+MusicBeats music_beats_of(const audio::MusicAnalysis& analysis) {
+  MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s, {}, {}};
+  const std::vector<double>& beats = analysis.beat_times_s;
+  for (double d : analysis.downbeat_times_s) {
+    const auto it = std::lower_bound(beats.begin(), beats.end(), d - 1e-9);
+    if (it != beats.end() && std::abs(*it - d) <= 1e-6) music.bar_start_beats.push_back(static_cast<int>(it - beats.begin()));
+  }
+  std::vector<int> index_of(analysis.sections.size(), -1);
+  for (std::size_t i = 0; i < analysis.sections.size(); ++i) {
+    const audio::Section& sec = analysis.sections[i];
+    if (sec.beat_count == 0 || sec.first_beat + sec.beat_count > beats.size()) continue;
+    index_of[i] = static_cast<int>(music.sections.size());
+    const int repeat_of = sec.repeat_of >= 0 && static_cast<std::size_t>(sec.repeat_of) < i
+                              ? index_of[static_cast<std::size_t>(sec.repeat_of)] : -1;
+    music.sections.push_back({static_cast<int>(sec.first_beat), static_cast<int>(sec.beat_count), repeat_of});
+  }
+  return music;
 }
 
 namespace {

@@ -11,7 +11,12 @@
 
 namespace cadence::sync {
 
-// The plan JSON: music, output, speed band, each segment (source clip, source frames and beats, music
+// The planner's music input from an analysis: beats, strengths, duration, the beats that start a bar
+// (the downbeats' indices among the beats) and the sections by beat (sections without beats left out).
+MusicBeats music_beats_of(const audio::MusicAnalysis& analysis);
+
+// The plan JSON: music (with its sections and, per section, whether it dances its first occurrence's
+// knots), the junctions on bar and section starts, output, speed band, each segment (source clip, source frames and beats, music
 // beat span and times, speed ratios), each transition (junction beat and time, clips, cost), the
 // skipped clips' warnings, the output skeleton's choice, the junction blend windows, the junction bound
 // (acceleration ratio per junction, worst, re-plans), and `alignment_json` (alignment_to_json) when not empty.

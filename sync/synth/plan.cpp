@@ -45,7 +45,7 @@ void validate(const PlanOptions& o) {
   if (o.history_segments < 0) fail("history_segments must be >= 0");
   if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
   for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight,
-                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty, o.variety})
+                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty, o.variety, o.junction_weight})
     if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
   if (!(o.variety_decay >= 0.0 && o.variety_decay <= 1.0))
     fail("variety_decay=" + std::to_string(o.variety_decay) + " must be in [0, 1]");
@@ -83,10 +83,24 @@ struct CostModel {
   double lo, hi;
   std::vector<double> music_quantile;  // empty: no intensity term
 
+  std::vector<double> junction_extra;  // per music beat: the structure term of a jump there; empty: none
+
   CostModel(const BeatGraph& g, const MusicBeats& m, const PlanOptions& o)
       : graph(g), music(m), options(o), lo(min_speed_ratio(o)), hi(max_speed_ratio(o)) {
     if (!m.strength.empty()) music_quantile = quantiles(m.strength);
+    if (o.junction_weight > 0.0 && (!m.bar_start_beats.empty() || !m.sections.empty())) {
+      junction_extra.assign(m.beat_times_s.size(), o.junction_weight);
+      for (int b : m.bar_start_beats)
+        if (b >= 0 && static_cast<std::size_t>(b) < junction_extra.size())
+          junction_extra[static_cast<std::size_t>(b)] = 0.5 * o.junction_weight;
+      for (const MusicSection& sec : m.sections)
+        if (sec.first_beat >= 0 && static_cast<std::size_t>(sec.first_beat) < junction_extra.size())
+          junction_extra[static_cast<std::size_t>(sec.first_beat)] = 0.0;
+    }
   }
+
+  // The structure term of a jump at music beat j.
+  double junction(int j) const { return junction_extra.empty() ? 0.0 : junction_extra[static_cast<std::size_t>(j)]; }
 
   // Continuing from state s at music beat j to state s + q at beat j + span; kInf if not allowed.
   double step(int s, int j, int q, int span) const {
@@ -225,8 +239,104 @@ BeatGraph build_beat_graph(const std::vector<BeatClip>& clips, const std::vector
   return g;
 }
 
+namespace {
+
+constexpr int kFree = -1;  // Knots: any state (or none)
+constexpr int kNone = -2;  // Knots: no state (a beat a 1:2 step passes over)
+
+// Per music beat, the state a path arrives on (before a jump) and the state it leaves from (after it).
+struct Knots {
+  std::vector<int> arrive, leave;
+};
+
+void validate_structure(const MusicBeats& music) {
+  const int beats = static_cast<int>(music.beat_times_s.size());
+  int next = 0;
+  for (std::size_t i = 0; i < music.sections.size(); ++i) {
+    const MusicSection& sec = music.sections[i];
+    if (sec.first_beat < next || sec.beat_count < 1 || sec.first_beat + sec.beat_count > beats ||
+        sec.repeat_of < -1 || sec.repeat_of >= static_cast<int>(i))
+      throw ParameterError("plan: section " + std::to_string(i) + " (first beat " + std::to_string(sec.first_beat) +
+                           ", " + std::to_string(sec.beat_count) + " beats, repeat of " + std::to_string(sec.repeat_of) +
+                           ") is not an ordered, disjoint span of the " + std::to_string(beats) +
+                           " beats repeating an earlier section");
+    next = sec.first_beat + sec.beat_count;
+  }
+}
+
+DancePlan plan_path(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options, const Knots* forced);
+
+// The knots a plan dances, per music beat (kNone where no knot lies).
+Knots knots_of(const BeatGraph& graph, const DancePlan& plan, int beats) {
+  Knots k{std::vector<int>(static_cast<std::size_t>(beats), kNone), std::vector<int>(static_cast<std::size_t>(beats), kNone)};
+  for (std::size_t i = 0; i < plan.segments.size(); ++i) {
+    const PlanSegment& seg = plan.segments[i];
+    const int first = graph.first_state[static_cast<std::size_t>(seg.clip)];
+    for (std::size_t n = 0; n < seg.music_beats.size(); ++n) {
+      const std::size_t b = static_cast<std::size_t>(seg.music_beats[n]);
+      if (n > 0 || i == 0) k.arrive[b] = first + seg.source_beats[n];
+      if (n + 1 < seg.music_beats.size()) k.leave[b] = first + seg.source_beats[n];
+    }
+  }
+  k.leave.back() = k.arrive.back();
+  return k;
+}
+
+// Forces the knots `played` dances over beat intervals slack .. n of every first occurrence onto the
+// same offsets of each of its repeats (n: the shorter of the two sections, within the music). A slack
+// of at least 1 beat keeps the forced spans of neighbouring sections apart (a span's last arrival and
+// the next span's first departure would otherwise need a jump between two given states).
+Knots repeat_knots(const Knots& played, const MusicBeats& music, int slack, std::vector<PlanRepeat>& out_repeats) {
+  const int beats = static_cast<int>(music.beat_times_s.size());
+  Knots forced{std::vector<int>(static_cast<std::size_t>(beats), kFree), std::vector<int>(static_cast<std::size_t>(beats), kFree)};
+  out_repeats.clear();
+  for (std::size_t i = 0; i < music.sections.size(); ++i) {
+    const MusicSection& repeat = music.sections[i];
+    if (repeat.repeat_of < 0) continue;
+    const MusicSection& first = music.sections[static_cast<std::size_t>(repeat.repeat_of)];
+    int n = std::min({first.beat_count, repeat.beat_count, beats - 1 - first.first_beat, beats - 1 - repeat.first_beat});
+    int k0 = slack;
+    if (k0 < n && played.leave[static_cast<std::size_t>(first.first_beat + k0)] == kNone) ++k0;
+    if (n > 0 && played.arrive[static_cast<std::size_t>(first.first_beat + n)] == kNone) --n;
+    if (n - k0 < 1) continue;
+    for (int k = k0; k <= n; ++k) {
+      const std::size_t fb = static_cast<std::size_t>(first.first_beat + k), rb = static_cast<std::size_t>(repeat.first_beat + k);
+      if (k > k0) forced.arrive[fb] = forced.arrive[rb] = played.arrive[fb];
+      if (k < n) forced.leave[fb] = forced.leave[rb] = played.leave[fb];
+    }
+    out_repeats.push_back({static_cast<int>(i), repeat.first_beat + k0, first.first_beat + k0, n - k0});
+  }
+  return forced;
+}
+
+}  // namespace
+
 DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
   validate(options);
+  validate_structure(music);
+  DancePlan free_plan = plan_path(graph, music, options, nullptr);
+  if (!options.repeat_sections) return free_plan;
+  const int beats = static_cast<int>(music.beat_times_s.size());
+  const Knots played = knots_of(graph, free_plan, beats);
+  // The smallest slack whose constraints leave a path (an entry into each repeat's first forced knot).
+  for (int slack : {1, 2, 4, 8}) {
+    std::vector<PlanRepeat> repeats;
+    const Knots forced = repeat_knots(played, music, slack, repeats);
+    if (repeats.empty()) break;
+    try {
+      DancePlan plan = plan_path(graph, music, options, &forced);
+      plan.repeated_sections = std::move(repeats);
+      return plan;
+    } catch (const Error&) {
+      // no path enters some repeat's first forced knot: try a longer free lead-in
+    }
+  }
+  return free_plan;
+}
+
+namespace {
+
+DancePlan plan_path(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options, const Knots* forced) {
   const int beats = static_cast<int>(music.beat_times_s.size());
   if (beats < 2) throw ParameterError("plan: the music has " + std::to_string(beats) + " beats; at least 2 are needed");
   if (!music.strength.empty() && music.strength.size() != music.beat_times_s.size())
@@ -271,6 +381,9 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
   for (int j = 0; j < beats; ++j) {
     std::vector<double>& Dj = D[static_cast<std::size_t>(j % 3)];
     std::vector<int>& Nj = D_node[static_cast<std::size_t>(j % 3)];
+    if (forced != nullptr && forced->arrive[static_cast<std::size_t>(j)] != kFree)
+      for (int s = 0; s < states; ++s)
+        if (s != forced->arrive[static_cast<std::size_t>(j)]) Dj[static_cast<std::size_t>(s)] = kInf;
     bool any = false;
     for (std::size_t s = 0; s < S; ++s) any = any || std::isfinite(Dj[s]);
     if (any) last_reached = j;
@@ -300,7 +413,7 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
             jitter = static_cast<double>(splitmix64(options.seed ^ splitmix64(static_cast<std::uint64_t>(s) * 0x100000001ull +
                                                                               static_cast<std::uint64_t>(t))) >> 11) *
                      jitter_scale;
-          double paid = options.transition_weight * jump.cost * (1.0 + jitter) + options.jump_penalty;
+          double paid = options.transition_weight * jump.cost * (1.0 + jitter) + options.jump_penalty + model.junction(j);
           if (base + paid >= E[static_cast<std::size_t>(t)]) continue;
           if (options.reuse_penalty > 0.0) {
             // Walk the surviving path's recent segments: [first_beat, last_beat] of each.
@@ -341,6 +454,9 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
                          graph.beat[static_cast<std::size_t>(s)], before});
       }
     }
+    if (forced != nullptr && forced->leave[static_cast<std::size_t>(j)] != kFree)
+      for (int t = 0; t < states; ++t)
+        if (t != forced->leave[static_cast<std::size_t>(j)]) E[static_cast<std::size_t>(t)] = kInf;
     if (j + 1 == beats) break;
     // Clear the row that beat j + 2 will use (it last held beat j - 1).
     std::fill(D[static_cast<std::size_t>((j + 2) % 3)].begin(), D[static_cast<std::size_t>((j + 2) % 3)].end(), kInf);
@@ -480,6 +596,8 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
   return plan;
 }
 
+}  // namespace
+
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options) {
   const CostModel model(graph, music, options);
   double total = 0.0;
@@ -492,7 +610,8 @@ double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePla
       total += model.step(first + seg.source_beats[k], seg.music_beats[k], seg.source_beats[k + 1] - seg.source_beats[k],
                           seg.music_beats[k + 1] - seg.music_beats[k]);
   }
-  for (const PlanTransition& t : plan.transitions) total += options.transition_weight * t.cost + options.jump_penalty;
+  for (const PlanTransition& t : plan.transitions)
+    total += options.transition_weight * t.cost + options.jump_penalty + model.junction(t.music_beat);
   return total;
 }
 

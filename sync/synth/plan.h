@@ -46,6 +46,18 @@
 //               and recently costs most; plus variety * the seconds a clip plays beyond its budget,
 //               clip_budget_share of the music's duration. Path-dependent, evaluated on the surviving path
 //               of each state as the repetition terms are (plan_variety_cost replays it on a plan).
+//   structure   junction_weight per jump at a music beat that starts no bar, half of it at a bar start
+//               inside a section, nothing at a section start (MusicBeats::bar_start_beats, sections):
+//               junctions fall on bars and phrases, and a change of section is where the material changes
+//               most cheaply. Depends on the music beat only, so the Viterbi stays exact.
+// Repeated sections (repeat_sections): the song is planned once freely; then again with every section
+// that repeats an earlier one (MusicSection::repeat_of) and that first occurrence both forced to the
+// free plan's knots over the first occurrence's beat intervals from `slack` to its end (the same states,
+// the same steps, so the same source frames, time-warped onto the repeat's own beats). The first `slack`
+// beats of each are free, so the path can enter the copied knots and neighbouring copies never touch;
+// slack is the smallest of 1, 2, 4, 8 beats that leaves a path. The second search is exact (under the
+// Markov costs) among the paths that dance those knots. When no slack leaves a path the free plan is
+// kept (DancePlan::repeated_sections stays empty).
 // `seed` adds a deterministic relative jitter of up to `seed_jitter` to every transition cost, so other
 // seeds give other, equally plausible dances; the same seed gives the same plan.
 #pragma once
@@ -59,11 +71,20 @@
 
 namespace cadence::sync {
 
+// A section of the music over its beats (audio/structure.h's Section, by beat index).
+struct MusicSection {
+  int first_beat = 0;                // index of its first beat
+  int beat_count = 0;                // beats inside it, >= 1
+  int repeat_of = -1;                // index of the section it repeats (an earlier one), -1: none
+};
+
 struct MusicBeats {
   std::vector<double> beat_times_s;  // strictly increasing, s
   std::vector<double> strength;      // onset strength per beat (any non-negative scale), same length, or
                                      // empty (no intensity term)
   double duration_s = 0.0;           // music length, >= last beat
+  std::vector<int> bar_start_beats;  // indices of the beats that start a bar, ascending; may be empty
+  std::vector<MusicSection> sections;  // in order, disjoint; empty: no structure (no structure term)
 };
 
 struct PlanOptions {
@@ -91,6 +112,8 @@ struct PlanOptions {
                                     // measured trade-off: docs/dance-synthesis.md ("Variety")
   double variety_decay = 0.7;       // weight of a re-use per segment in between, [0, 1]
   double clip_budget_share = 0.4;   // share of the music one clip may fill before variety applies, (0, 1]
+  double junction_weight = 0.0;     // per jump off a bar start (see "structure"), >= 0
+  bool repeat_sections = false;     // a repeated section dances its first occurrence's knots
   std::uint64_t seed = 0;
   double seed_jitter = 0.05;        // relative jitter of transition costs, [0, 1)
 };
@@ -137,12 +160,24 @@ struct PlanTransition {
   double weighted_cost = 0.0;  // what the planner paid: weight * cost + penalties
 };
 
+// Music beats first_beat .. first_beat + beats of a repeated section dance the knots of beats
+// source_first_beat .. source_first_beat + beats (its first occurrence's).
+struct PlanRepeat {
+  int section = 0;            // index into MusicBeats::sections
+  int first_beat = 0;
+  int source_first_beat = 0;
+  int beats = 0;              // beat intervals copied
+  bool operator==(const PlanRepeat&) const = default;
+};
+
 struct DancePlan {
   std::vector<PlanSegment> segments;
   std::vector<PlanTransition> transitions;
   double total_cost = 0.0;
   double min_speed_ratio = 0.0;  // the allowed band
   double max_speed_ratio = 0.0;
+  std::vector<PlanRepeat> repeated_sections;  // with repeat_sections: the repeats that dance their first
+                                              // occurrence's knots
 };
 
 // Plans the dance. Throws Error ("too few usable motion beats ...") when no path satisfies the speed
@@ -150,7 +185,7 @@ struct DancePlan {
 DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options = {});
 
 // The path cost of a plan under the Markov part of the costs (transition, speed, intensity, ends; no
-// path-dependent penalties, no jitter): what plan_dance minimizes exactly when reuse_penalty == 0,
+// path-dependent penalties, no jitter; the structure term included): what plan_dance minimizes exactly when reuse_penalty == 0,
 // variety == 0, min_segment_beats == 1 and seed_jitter == 0. For tests and reports.
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
 

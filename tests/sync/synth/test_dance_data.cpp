@@ -66,7 +66,7 @@ Database annotate_copy(const fs::path& from, const std::string& suffix, const te
 Outcome dance(const Database& db, const fs::path& music_path, const test::TempDir& dir,
               const motion::Motion* rig = nullptr, const DanceOptions& dance_options = {}) {
   const audio::MusicAnalysis analysis = audio::analyze_music(music_path);
-  const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+  const MusicBeats music = music_beats_of(analysis);
   Outcome out;
   out.music_duration_s = analysis.duration_s;
   out.result = synthesize_dance(load_clip_database(db.directory, db.index, rig), music, dance_options);

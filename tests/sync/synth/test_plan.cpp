@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <random>
 #include <tuple>
 
 #include "core/error.h"
@@ -352,4 +353,142 @@ TEST_CASE("variety options are validated", "[sync][plan][variety]") {
   o = {};
   o.clip_budget_share = 0.0;
   REQUIRE_THROWS_WITH(plan_dance(g, music, o), Catch::Contains("clip_budget_share=0"));
+}
+
+namespace {
+
+// Per music beat, the (clip, source beat) the plan leaves it from (its knots; the later segment's at a
+// junction).
+std::map<int, std::pair<int, int>> knots_by_beat(const DancePlan& plan) {
+  std::map<int, std::pair<int, int>> out;
+  for (const PlanSegment& seg : plan.segments)
+    for (std::size_t k = 0; k < seg.music_beats.size(); ++k) out[seg.music_beats[k]] = {seg.clip, seg.source_beats[k]};
+  return out;
+}
+
+// `clips` clips of `beats` beats at periods near 0.5 s, each state with `jumps` random jump targets.
+BeatGraph random_graph(int clips, int beats, int jumps, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<std::vector<double>> times(static_cast<std::size_t>(clips)), energy(static_cast<std::size_t>(clips));
+  for (int c = 0; c < clips; ++c) {
+    const double period = 0.46 + 0.08 * u(rng);
+    for (int b = 0; b < beats; ++b) {
+      times[static_cast<std::size_t>(c)].push_back(period * b);
+      energy[static_cast<std::size_t>(c)].push_back(u(rng));
+    }
+  }
+  std::vector<std::tuple<int, int, double>> edges;
+  const int states = clips * beats;
+  for (int s = 0; s < states; ++s)
+    for (int k = 0; k < jumps; ++k) {
+      const int t = static_cast<int>(u(rng) * states) % states;
+      if (t / beats == s / beats && std::abs(t - s) < 2) continue;
+      edges.emplace_back(s, t, 0.05 + 0.3 * u(rng));
+    }
+  BeatGraph g = tiny_graph(times, energy, edges);
+  for (auto& list : g.jumps)
+    std::sort(list.begin(), list.end(), [](const BeatGraph::Jump& a, const BeatGraph::Jump& b) { return a.cost < b.cost; });
+  return g;
+}
+
+MusicBeats steady_music(int beats, double period_s) {
+  MusicBeats music;
+  for (int j = 0; j < beats; ++j) {
+    music.beat_times_s.push_back(period_s * j);
+    music.strength.push_back(0.5 + 0.5 * std::sin(0.7 * j));
+  }
+  music.duration_s = music.beat_times_s.back() + 0.2;
+  return music;
+}
+
+}  // namespace
+
+TEST_CASE("structure term: still the exact optimum, and junctions move onto bar and section starts",
+          "[sync][plan][structure]") {
+  const BeatGraph g = tiny_graph(
+      {{0.0, 0.5, 1.0, 1.5}, {0.2, 0.78, 1.36, 1.94}, {0.0, 0.25, 0.5, 0.75, 1.0, 1.25}},
+      {{0.1, 0.2, 0.9, 0.9}, {0.8, 0.9, 0.1, 0.0}, {0.5, 0.5, 0.6, 0.7, 0.4, 0.3}},
+      {{1, 5, 0.10}, {2, 7, 0.05}, {5, 1, 0.2}, {6, 3, 0.02}, {7, 2, 0.3}, {9, 2, 0.01}, {11, 6, 0.04},
+       {3, 10, 0.5}, {4, 12, 0.02}, {10, 0, 0.3}});
+  MusicBeats music;
+  music.beat_times_s = {0.0, 0.52, 1.0, 1.55, 2.05, 2.5, 3.0};
+  music.strength = {0.2, 1.0, 0.1, 0.8, 0.3, 0.9, 0.5};
+  music.duration_s = 3.2;
+  music.bar_start_beats = {0, 2, 4, 6};
+  music.sections = {{0, 4, -1}, {4, 3, -1}};
+  for (double weight : {0.2, 1.0}) {
+    PlanOptions options = exact_options();
+    options.junction_weight = weight;
+    const DancePlan plan = plan_dance(g, music, options);
+    INFO("junction weight " << weight);
+    REQUIRE(plan.total_cost == Approx(brute_force_minimum(g, music, options)).margin(1e-9));
+    REQUIRE(plan_cost(g, music, plan, options) == Approx(plan.total_cost).margin(1e-9));
+  }
+  // On a larger graph a heavy weight leaves no junction off a bar start that a light one had.
+  const BeatGraph big = random_graph(5, 24, 5, 11);
+  MusicBeats song = steady_music(48, 0.5);
+  for (int b = 0; b < 48; b += 4) song.bar_start_beats.push_back(b);
+  song.sections = {{0, 16, -1}, {16, 16, -1}, {32, 16, -1}};
+  auto off_bar = [&](double weight) {
+    PlanOptions options = exact_options();
+    options.junction_weight = weight;
+    int count = 0;
+    for (const PlanTransition& t : plan_dance(big, song, options).transitions) count += t.music_beat % 4 != 0 ? 1 : 0;
+    return count;
+  };
+  const int free_count = off_bar(0.0);
+  REQUIRE(free_count > 0);
+  CHECK(off_bar(50.0) == 0);
+}
+
+TEST_CASE("repeat_sections: a repeated section dances its first occurrence's knots on its own beats",
+          "[sync][plan][structure]") {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    INFO("seed " << seed);
+    const BeatGraph g = random_graph(4, 20, 4, seed);
+    MusicBeats music = steady_music(33, 0.5);
+    music.sections = {{0, 8, -1}, {8, 8, -1}, {16, 8, 0}, {24, 9, 1}};
+    PlanOptions options = exact_options();
+    const DancePlan free_plan = plan_dance(g, music, options);
+    options.repeat_sections = true;
+    const DancePlan plan = plan_dance(g, music, options);
+    REQUIRE(plan.repeated_sections.size() == 2);
+    const auto knots = knots_by_beat(plan);
+    for (const PlanRepeat& r : plan.repeated_sections) {
+      INFO("section " << r.section);
+      const MusicSection& sec = music.sections[static_cast<std::size_t>(r.section)];
+      const MusicSection& first = music.sections[static_cast<std::size_t>(sec.repeat_of)];
+      // The copy starts a few beats in (the lead-in) and runs to the section's end, at the same offset.
+      CHECK(r.first_beat - sec.first_beat == r.source_first_beat - first.first_beat);
+      CHECK(r.first_beat - sec.first_beat <= 2);
+      CHECK(r.first_beat + r.beats == sec.first_beat + 8);
+      // Same knots (clip, source beat) at the same offsets, so the same source frames.
+      for (int k = 0; k <= r.beats; ++k) {
+        INFO("offset " << k);
+        const auto a = knots.find(r.source_first_beat + k), b = knots.find(r.first_beat + k);
+        REQUIRE((a == knots.end()) == (b == knots.end()));
+        if (a != knots.end() && k < r.beats) CHECK(a->second == b->second);
+      }
+    }
+    // Alignment holds: every knot on a music beat, every speed ratio within the band.
+    for (const PlanSegment& seg : plan.segments)
+      for (double r : seg.speed_ratios) {
+        CHECK(r >= plan.min_speed_ratio * (1 - 1e-9));
+        CHECK(r <= plan.max_speed_ratio * (1 + 1e-9));
+      }
+    CHECK(plan.segments.back().music_beats.back() == 32);
+    // The constraint costs at most what it gains nothing from: never cheaper than the free optimum.
+    CHECK(plan.total_cost >= free_plan.total_cost - 1e-9);
+    CHECK(free_plan.repeated_sections.empty());
+  }
+}
+
+TEST_CASE("sections must be ordered, disjoint spans repeating earlier ones", "[sync][plan][structure]") {
+  const BeatGraph g = random_graph(2, 10, 3, 5);
+  MusicBeats music = steady_music(8, 0.5);
+  music.sections = {{0, 4, -1}, {2, 4, 0}};
+  REQUIRE_THROWS_WITH(plan_dance(g, music, exact_options()), Catch::Contains("section 1 (first beat 2"));
+  music.sections = {{0, 4, 1}, {4, 4, -1}};
+  REQUIRE_THROWS_WITH(plan_dance(g, music, exact_options()), Catch::Contains("section 0"));
 }
