@@ -4,8 +4,13 @@
 // the found boundaries that are not within one bar of a reference are counted as extra. Files are split
 // into two halves by the parity of the FNV-1a hash of their name (half 0 chooses parameters, both are
 // reported). With --all, every file of the manifests is analysed and its boundary count printed.
+// With --built, songs are built from known parts instead: for each pair of neighbouring steady 4/4
+// songs (manifest order, same sample rate) A B A B of 4 bars each, cut at the manifest's downbeats (A is
+// bars 1-4 and then 5-8 of the first song, B likewise of the second: the same material, other audio),
+// concatenated and analysed as one song (beats tracked by analyze_samples); a boundary is found within
+// one bar of a part start, and the repeats are recognised when the sections are labelled A B A B.
 //
-//   score_structure MANIFEST_DIR... [--all] [--kernel-bars X] [--min-novelty X] [--min-section-bars X]
+//   score_structure MANIFEST_DIR... [--all | --built] [--kernel-bars X] [--min-novelty X] [--min-section-bars X]
 //                   [--repeat-tolerance X] [--weights CHROMA,TIMBRE,RHYTHM]
 // Prints one row per file and the totals per half; exit code 0 (it is a report, not a test).
 #include <cmath>
@@ -21,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "audio/analyze.h"
+#include "audio/audio_file.h"
 #include "audio/structure.h"
 #include "core/error.h"
 
@@ -81,19 +87,88 @@ fs::path audio_path(const fs::path& dir, const std::string& name) {
 }
 
 struct Totals {
-  int refs = 0, hits = 0, found = 0, extra = 0, files = 0;
+  int refs = 0, hits = 0, found = 0, extra = 0, files = 0, repeats = 0;
 };
+
+// The samples of bars [first_bar, first_bar + bars) of a song (downbeats from its manifest entry).
+std::vector<float> cut_bars(const cadence::audio::MonoAudio& audio, const std::vector<double>& down, int first_bar, int bars) {
+  const double a = down[static_cast<std::size_t>(first_bar)], b = down[static_cast<std::size_t>(first_bar + bars)];
+  const auto i0 = static_cast<std::size_t>(a * audio.sample_rate_hz), i1 = static_cast<std::size_t>(b * audio.sample_rate_hz);
+  return {audio.samples.begin() + static_cast<std::ptrdiff_t>(i0), audio.samples.begin() + static_cast<std::ptrdiff_t>(std::min(i1, audio.samples.size()))};
+}
+
+void score_built(const std::vector<fs::path>& dirs, const cadence::audio::StructureOptions& options) {
+  Totals totals[2];
+  for (const fs::path& dir : dirs) {
+    std::ifstream in(dir / "manifest.json");
+    if (!in) throw cadence::IoError((dir / "manifest.json").string() + ": cannot open");
+    const nlohmann::json manifest = nlohmann::json::parse(in);
+    std::vector<nlohmann::json> steady;
+    for (const auto& e : manifest)
+      if (e.value("tempo_kind", "") == "steady" && e.value("meter", 0) == 4 && e.at("downbeats").size() >= 10 &&
+          !audio_path(dir, e.at("name").get<std::string>()).empty())
+        steady.push_back(e);
+    for (std::size_t i = 0; i + 1 < steady.size(); i += 2) {
+      const nlohmann::json& ea = steady[i];
+      const nlohmann::json& eb = steady[i + 1];
+      const auto a = cadence::audio::read_audio_mono(audio_path(dir, ea.at("name").get<std::string>()));
+      const auto b = cadence::audio::read_audio_mono(audio_path(dir, eb.at("name").get<std::string>()));
+      if (a.sample_rate_hz != b.sample_rate_hz) continue;
+      const std::vector<double> da = ea.at("downbeats").get<std::vector<double>>(), db = eb.at("downbeats").get<std::vector<double>>();
+      const std::vector<std::vector<float>> parts = {cut_bars(a, da, 1, 4), cut_bars(b, db, 1, 4), cut_bars(a, da, 5, 4),
+                                                     cut_bars(b, db, 5, 4)};
+      const double bars_s[] = {da[5] - da[1], db[5] - db[1]};
+      std::vector<float> song;
+      std::vector<double> starts_s;
+      for (const auto& p : parts) {
+        starts_s.push_back(static_cast<double>(song.size()) / a.sample_rate_hz);
+        song.insert(song.end(), p.begin(), p.end());
+      }
+      const std::string name = ea.at("name").get<std::string>() + "+" + eb.at("name").get<std::string>();
+      const auto analysis = cadence::audio::analyze_samples(song, a.sample_rate_hz, {}, name);
+      const auto structure = cadence::audio::analyze_structure(song, a.sample_rate_hz, analysis, options);
+      int hits = 0;
+      for (std::size_t r = 1; r < starts_s.size(); ++r)
+        for (double t : structure.boundary_times_s)
+          if (std::abs(t - starts_s[r]) <= bars_s[r % 2] / 4.0 + 1e-6) {
+            ++hits;
+            break;
+          }
+      const auto& sec = structure.sections;
+      const bool abab = sec.size() == 4 && sec[0].label == sec[2].label && sec[1].label == sec[3].label && sec[0].label != sec[1].label;
+      const int half = half_of(name);
+      std::printf("%-44s half %d  parts", name.c_str(), half);
+      for (std::size_t r = 1; r < starts_s.size(); ++r) std::printf(" %.2f", starts_s[r]);
+      std::printf("  found");
+      for (double t : structure.boundary_times_s) std::printf(" %.2f", t);
+      std::printf("  labels ");
+      for (const auto& x : sec) std::printf("%c", static_cast<char>('A' + std::min(x.label, 25)));
+      std::printf("  hits %d/3%s\n", hits, abab ? "  repeats recognised" : "");
+      Totals& t = totals[half];
+      t.refs += 3;
+      t.hits += hits;
+      t.found += static_cast<int>(structure.boundary_times_s.size());
+      t.files += 1;
+      t.repeats += abab ? 1 : 0;
+    }
+  }
+  for (int h = 0; h < 2; ++h)
+    std::printf("half %d: %d built songs, %d of %d part boundaries found within one bar, %d boundaries in all, "
+                "A B A B recognised in %d\n",
+                h, totals[h].files, totals[h].hits, totals[h].refs, totals[h].found, totals[h].repeats);
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<fs::path> dirs;
-  bool all = false;
+  bool all = false, built = false;
   cadence::audio::StructureOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() { return i + 1 < argc ? std::stod(argv[++i]) : 0.0; };
     if (a == "--all") all = true;
+    else if (a == "--built") built = true;
     else if (a == "--kernel-bars") options.kernel_bars = value();
     else if (a == "--min-novelty") options.min_novelty = value();
     else if (a == "--min-section-bars") options.min_section_bars = value();
@@ -112,6 +187,10 @@ int main(int argc, char** argv) {
   }
   try {
     cadence::audio::validate_structure_options(options);
+    if (built) {
+      score_built(dirs, options);
+      return 0;
+    }
     Totals totals[2];
     for (const fs::path& dir : dirs) {
       std::ifstream in(dir / "manifest.json");
