@@ -286,7 +286,8 @@ Knots knots_of(const BeatGraph& graph, const DancePlan& plan, int beats) {
 // same offsets of each of its repeats (n: the shorter of the two sections, within the music). A slack
 // of at least 1 beat keeps the forced spans of neighbouring sections apart (a span's last arrival and
 // the next span's first departure would otherwise need a jump between two given states).
-Knots repeat_knots(const Knots& played, const MusicBeats& music, int slack, std::vector<PlanRepeat>& out_repeats) {
+Knots repeat_knots(const Knots& played, const CostModel& model, int slack, std::vector<PlanRepeat>& out_repeats) {
+  const MusicBeats& music = model.music;
   const int beats = static_cast<int>(music.beat_times_s.size());
   Knots forced{std::vector<int>(static_cast<std::size_t>(beats), kFree), std::vector<int>(static_cast<std::size_t>(beats), kFree)};
   out_repeats.clear();
@@ -298,6 +299,24 @@ Knots repeat_knots(const Knots& played, const MusicBeats& music, int slack, std:
     int k0 = slack;
     if (k0 < n && played.leave[static_cast<std::size_t>(first.first_beat + k0)] == kNone) ++k0;
     if (n > 0 && played.arrive[static_cast<std::size_t>(first.first_beat + n)] == kNone) --n;
+    // On the repeat's own beats every copied step must stay inside the speed band (and admit a common
+    // slope with the step before it): the copy ends before the first one that does not.
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    double previous = kNaN;
+    for (int k = k0; k < n;) {
+      const std::size_t fb = static_cast<std::size_t>(first.first_beat + k);
+      const int span = played.arrive[fb + 1] == kNone ? 2 : 1;
+      const int from = played.leave[fb], to = played.arrive[fb + static_cast<std::size_t>(span)];
+      if (played.arrive[fb] != from) previous = kNaN;  // a junction: a new segment starts here
+      const int rb = repeat.first_beat + k;
+      if (k + span > n || to < 0 || !std::isfinite(model.step(from, rb, to - from, span)) ||
+          !model.compatible(previous, model.ratio(from, rb, to - from, span))) {
+        n = k;
+        break;
+      }
+      previous = model.ratio(from, rb, to - from, span);
+      k += span;
+    }
     if (n - k0 < 1) continue;
     for (int k = k0; k <= n; ++k) {
       const std::size_t fb = static_cast<std::size_t>(first.first_beat + k), rb = static_cast<std::size_t>(repeat.first_beat + k);
@@ -318,10 +337,11 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
   if (!options.repeat_sections) return free_plan;
   const int beats = static_cast<int>(music.beat_times_s.size());
   const Knots played = knots_of(graph, free_plan, beats);
+  const CostModel model(graph, music, options);
   // The smallest slack whose constraints leave a path (an entry into each repeat's first forced knot).
   for (int slack : {1, 2, 4, 8}) {
     std::vector<PlanRepeat> repeats;
-    const Knots forced = repeat_knots(played, music, slack, repeats);
+    const Knots forced = repeat_knots(played, model, slack, repeats);
     if (repeats.empty()) break;
     try {
       DancePlan plan = plan_path(graph, music, options, &forced);
@@ -406,8 +426,11 @@ DancePlan plan_path(const BeatGraph& graph, const MusicBeats& music, const PlanO
           const int t = jump.target;
           const int t_clip = graph.clip[static_cast<std::size_t>(t)];
           const int t_beat = graph.beat[static_cast<std::size_t>(t)];
-          // No segment twice in a row: not back into (or just past) the segment being played.
-          if (t_clip == clip && t_beat >= node.first_beat - 1 && t_beat <= beat + 1) continue;
+          // No segment twice in a row: not back into (or just past) the segment being played. A jump a
+          // repeat copies from its first occurrence is kept: there the segment may have begun later.
+          const bool copied = forced != nullptr && forced->arrive[static_cast<std::size_t>(j)] == s &&
+                              forced->leave[static_cast<std::size_t>(j)] == t;
+          if (!copied && t_clip == clip && t_beat >= node.first_beat - 1 && t_beat <= beat + 1) continue;
           double jitter = 0.0;
           if (options.seed_jitter > 0.0)
             jitter = static_cast<double>(splitmix64(options.seed ^ splitmix64(static_cast<std::uint64_t>(s) * 0x100000001ull +
