@@ -92,6 +92,11 @@ cadence_cli_test(dance_unmappable_rig 1 "error: no usable clips[^\n]*maps onto t
   dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
   --index ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable_index.json --skeleton ${fixtures}/two_joint.bvh
   -o ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable.bvh)
+cadence_cli_test(analyze_sections 0 "sections: [0-9]+ \\(A at 0\\.00 s"
+  analyze ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav)
+cadence_cli_test(dance_bad_junction_weight 2 "--junction-weight"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
+  -o ${CMAKE_CURRENT_BINARY_DIR}/no_dance.bvh --repeat-sections --junction-weight -1)
 cadence_cli_test(dance_blend_missing_blender 1 "error: dance: --blender [^\n]*no_such_blender: not an executable file"
   dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
   -o ${CMAKE_CURRENT_BINARY_DIR}/no_dance.bvh --blend ${CMAKE_CURRENT_BINARY_DIR}/no_dance.blend

@@ -90,19 +90,28 @@ double brute_force_minimum(const BeatGraph& g, const MusicBeats& music, const Pl
   return best;
 }
 
-}  // namespace
-
-TEST_CASE("Viterbi finds the cheapest plan of a tiny hand-made graph", "[sync][plan]") {
-  // Clip 0 at the music's tempo, clip 1 a little slow, clip 2 at double tempo.
-  const BeatGraph g = tiny_graph(
+// Clip 0 at the music's tempo, clip 1 a little slow, clip 2 at double tempo; 7 music beats.
+BeatGraph hand_made_graph() {
+  return tiny_graph(
       {{0.0, 0.5, 1.0, 1.5}, {0.2, 0.78, 1.36, 1.94}, {0.0, 0.25, 0.5, 0.75, 1.0, 1.25}},
       {{0.1, 0.2, 0.9, 0.9}, {0.8, 0.9, 0.1, 0.0}, {0.5, 0.5, 0.6, 0.7, 0.4, 0.3}},
       {{1, 5, 0.10}, {2, 7, 0.05}, {5, 1, 0.2}, {6, 3, 0.02}, {7, 2, 0.3}, {9, 2, 0.01}, {11, 6, 0.04},
        {3, 10, 0.5}, {4, 12, 0.02}, {10, 0, 0.3}});
+}
+
+MusicBeats hand_made_music() {
   MusicBeats music;
   music.beat_times_s = {0.0, 0.52, 1.0, 1.55, 2.05, 2.5, 3.0};
   music.strength = {0.2, 1.0, 0.1, 0.8, 0.3, 0.9, 0.5};
   music.duration_s = 3.2;
+  return music;
+}
+
+}  // namespace
+
+TEST_CASE("Viterbi finds the cheapest plan of a tiny hand-made graph", "[sync][plan]") {
+  const BeatGraph g = hand_made_graph();
+  MusicBeats music = hand_made_music();
   for (double intensity : {0.0, 0.3, 2.0}) {
     PlanOptions options = exact_options();
     options.intensity_weight = intensity;
@@ -406,15 +415,8 @@ MusicBeats steady_music(int beats, double period_s) {
 
 TEST_CASE("structure term: still the exact optimum, and junctions move onto bar and section starts",
           "[sync][plan][structure]") {
-  const BeatGraph g = tiny_graph(
-      {{0.0, 0.5, 1.0, 1.5}, {0.2, 0.78, 1.36, 1.94}, {0.0, 0.25, 0.5, 0.75, 1.0, 1.25}},
-      {{0.1, 0.2, 0.9, 0.9}, {0.8, 0.9, 0.1, 0.0}, {0.5, 0.5, 0.6, 0.7, 0.4, 0.3}},
-      {{1, 5, 0.10}, {2, 7, 0.05}, {5, 1, 0.2}, {6, 3, 0.02}, {7, 2, 0.3}, {9, 2, 0.01}, {11, 6, 0.04},
-       {3, 10, 0.5}, {4, 12, 0.02}, {10, 0, 0.3}});
-  MusicBeats music;
-  music.beat_times_s = {0.0, 0.52, 1.0, 1.55, 2.05, 2.5, 3.0};
-  music.strength = {0.2, 1.0, 0.1, 0.8, 0.3, 0.9, 0.5};
-  music.duration_s = 3.2;
+  const BeatGraph g = hand_made_graph();
+  MusicBeats music = hand_made_music();
   music.bar_start_beats = {0, 2, 4, 6};
   music.sections = {{0, 4, -1}, {4, 3, -1}};
   for (double weight : {0.2, 1.0}) {
