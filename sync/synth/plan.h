@@ -57,9 +57,9 @@
 // beats of each are free, so the path can enter the copied knots and neighbouring copies never touch;
 // slack is the smallest of 1, 2, 4, 8 beats that leaves a path. The copy ends before the first copied
 // step whose speed ratio on the repeat's own beats leaves the band (or admits no common slope with the
-// step before it), and a jump it copies is allowed even where the no-segment-twice rule would refuse it. The second search is exact (under the
-// Markov costs) among the paths that dance those knots. When no slack leaves a path the free plan is
-// kept (DancePlan::repeated_sections stays empty).
+// step before it), and a jump it copies is allowed even where the no-segment-twice rule would refuse
+// it. The second search is exact (under the Markov costs) among the paths that dance those knots. When
+// no slack leaves a path the free plan is kept (DancePlan::repeated_sections stays empty).
 // `seed` adds a deterministic relative jitter of up to `seed_jitter` to every transition cost, so other
 // seeds give other, equally plausible dances; the same seed gives the same plan.
 #pragma once
