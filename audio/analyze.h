@@ -20,11 +20,11 @@ constexpr double kNoSteadyBeatConfidence = 0.4;
 
 struct AnalyzeOptions {
   OnsetOptions onset;
-  bool sections = false;                 // also find the song's sections (structure.h, default options;
-                                         // analyze_music decodes the file a second time for them)
   BeatOptions beats;                     // beats.tempo holds min/max BPM and the hint
   double waveform_points_per_s = 100.0;  // waveform summary resolution, [1, 1000]
   double silence_dbfs = -90.0;           // peak level below which the file counts as silence
+  bool sections = false;                 // also find the song's sections (structure.h, default options;
+                                         // analyze_music decodes the file a second time for them)
 };
 
 // One section of a song (audio/structure.h finds them).
