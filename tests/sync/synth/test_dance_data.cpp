@@ -428,7 +428,7 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
     const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
     for (const fs::path& song : songs) {
       const audio::MusicAnalysis analysis = audio::analyze_music(song);
-      const MusicBeats music{analysis.beat_times_s, analysis.beat_strength, analysis.duration_s};
+      const MusicBeats music = music_beats_of(analysis);
       dances.emplace_back(std::string(folder) + " | " + song.stem().string(),
                           synthesize_dance(load_clip_database(db.directory, db.index), music));
     }
