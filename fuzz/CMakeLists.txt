@@ -30,6 +30,7 @@ cadence_add_fuzzer(fuzz_audio
   ${PROJECT_SOURCE_DIR}/audio/tempo.cpp
   ${PROJECT_SOURCE_DIR}/audio/beats.cpp
   ${PROJECT_SOURCE_DIR}/audio/analyze.cpp
+  ${PROJECT_SOURCE_DIR}/audio/structure.cpp
 )
 target_link_libraries(fuzz_audio PRIVATE cadence::core Eigen3::Eigen PkgConfig::SNDFILE kissfft::kissfft-float
   cadence_warnings)

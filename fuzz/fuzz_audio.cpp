@@ -1,7 +1,9 @@
 // libFuzzer target for the audio path: any input is decoded from memory through libsndfile's virtual I/O
 // (read_audio_memory_blocks) and either throws cadence::Error or decodes; what decodes is analyzed
-// (analyze_samples). Never a crash, hang or sanitizer report; the analysis must be self-consistent: as many
-// strengths and confidences as beats, ascending finite beats inside the audio, confidences in [0, 1].
+// (analyze_samples, with the song's sections as `cadence dance` asks for them). Never a crash, hang or
+// sanitizer report; the analysis must be self-consistent: as many strengths and confidences as beats,
+// ascending finite beats inside the audio, confidences in [0, 1], sections covering the audio in order
+// over the beats, each repeating only an earlier one.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -37,6 +39,17 @@ void check(const cadence::audio::MusicAnalysis& a, double duration_s) {
     if (i > 0 && !(t > a.beat_times_s[i - 1])) finding("beats not ascending");
     if (!(a.beat_confidence[i] >= 0.0 && a.beat_confidence[i] <= 1.0)) finding("beat confidence outside [0, 1]");
   }
+  if (a.sections.empty()) finding("no section");
+  double start_s = 0.0;
+  std::size_t next_beat = 0;
+  for (std::size_t i = 0; i < a.sections.size(); ++i) {
+    const cadence::audio::Section& s = a.sections[i];
+    if (!(s.start_s == start_s && s.end_s >= s.start_s)) finding("sections do not cover the audio in order");
+    if (s.first_beat < next_beat || s.first_beat + s.beat_count > n) finding("section beats out of order or range");
+    if (s.repeat_of < -1 || s.repeat_of >= static_cast<int>(i)) finding("section repeats no earlier section");
+    start_s = s.end_s;
+    next_beat = s.first_beat + s.beat_count;
+  }
 }
 
 }  // namespace
@@ -59,7 +72,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     finding("decoded with a sample rate outside the supported range");
   for (float x : mono)
     if (!std::isfinite(x)) finding("non-finite decoded sample");
-  const auto a = cadence::audio::analyze_samples(mono, info.sample_rate_hz, {}, "fuzz.audio");
+  cadence::audio::AnalyzeOptions options;
+  options.sections = true;
+  const auto a = cadence::audio::analyze_samples(mono, info.sample_rate_hz, options, "fuzz.audio");
   check(a, static_cast<double>(mono.size()) / info.sample_rate_hz);
   return 0;
 }
