@@ -14,7 +14,7 @@
 // root moved along up where a goal lies beyond the leg's reach. Rigs without two legs that pass
 // motion::check_leg are returned unchanged. Figures: docs/feet.md.
 //
-// A foot held across a junction whose two clips put it at different places (issue 17, item 3): at the
+// A foot held across a junction whose two clips put it at different places: at the
 // end of the held run the goal lies off where the incoming clip has the foot. When that ground-plane
 // distance is at least 1 cm and the run does not last to the dance's end, the goal slides there at
 // constant speed over the whole run (the longest contact time, so the slowest speed) when that speed is
