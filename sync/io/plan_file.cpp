@@ -160,13 +160,9 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
     sections.push_back(std::move(entry));
   }
   out["music"]["sections"] = std::move(sections);
-  int on_bar = 0, on_section = 0;
-  for (const PlanTransition& t : result.plan.transitions) {
-    on_bar += std::binary_search(music.bar_start_beats.begin(), music.bar_start_beats.end(), t.music_beat) ? 1 : 0;
-    for (const MusicSection& sec : music.sections) on_section += sec.first_beat == t.music_beat ? 1 : 0;
-  }
-  out["junctions_on_bar_starts"] = on_bar;
-  out["junctions_on_section_starts"] = on_section;
+  const JunctionPlacement placement = junction_placement(result.plan, music);
+  out["junctions_on_bar_starts"] = placement.on_bar_starts;
+  out["junctions_on_section_starts"] = placement.on_section_starts;
   if (!context.alignment_json.empty()) out["alignment"] = json::parse(context.alignment_json);
   return out.dump(2) + "\n";
 }

@@ -332,15 +332,13 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
   s << ", " << v.repeated_source_share << " of frames re-play source frames, longest repeat " << std::setprecision(1)
     << v.longest_repeat_s << " s\n" << std::setprecision(2);
   if (!music.sections.empty()) {
-    int on_bar = 0, on_section = 0, repeats = 0;
-    for (const PlanTransition& t : result.plan.transitions) {
-      on_bar += std::binary_search(music.bar_start_beats.begin(), music.bar_start_beats.end(), t.music_beat) ? 1 : 0;
-      for (const MusicSection& sec : music.sections) on_section += sec.first_beat == t.music_beat ? 1 : 0;
-    }
+    const JunctionPlacement placement = junction_placement(result.plan, music);
+    int repeats = 0;
     for (const MusicSection& sec : music.sections) repeats += sec.repeat_of >= 0 ? 1 : 0;
     s << "structure: " << music.sections.size() << " sections (" << repeats << " repeats, "
-      << result.plan.repeated_sections.size() << " danced as their first occurrence), " << on_bar << " of "
-      << result.plan.transitions.size() << " junctions on bar starts, " << on_section << " on section starts\n";
+      << result.plan.repeated_sections.size() << " danced as their first occurrence), " << placement.on_bar_starts
+      << " of " << result.plan.transitions.size() << " junctions on bar starts, " << placement.on_section_starts
+      << " on section starts\n";
   }
   if (!result.plan.transitions.empty())
     s << "worst junction acceleration ratio " << result.worst_junction_ratio << " (peak joint acceleration / the source clips' p99) after " << result.replans

@@ -621,6 +621,15 @@ DancePlan plan_path(const BeatGraph& graph, const MusicBeats& music, const PlanO
 
 }  // namespace
 
+JunctionPlacement junction_placement(const DancePlan& plan, const MusicBeats& music) {
+  JunctionPlacement out;
+  for (const PlanTransition& t : plan.transitions) {
+    out.on_bar_starts += std::binary_search(music.bar_start_beats.begin(), music.bar_start_beats.end(), t.music_beat) ? 1 : 0;
+    for (const MusicSection& sec : music.sections) out.on_section_starts += sec.first_beat == t.music_beat ? 1 : 0;
+  }
+  return out;
+}
+
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options) {
   const CostModel model(graph, music, options);
   double total = 0.0;

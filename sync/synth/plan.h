@@ -191,6 +191,13 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
 // variety == 0, min_segment_beats == 1 and seed_jitter == 0. For tests and reports.
 double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
 
+// How many of the plan's junctions (PlanTransition::music_beat) fall on a bar start and on a section start.
+struct JunctionPlacement {
+  int on_bar_starts = 0;
+  int on_section_starts = 0;
+};
+JunctionPlacement junction_placement(const DancePlan& plan, const MusicBeats& music);
+
 // The variety term of a plan (see above), replayed segment by segment: what plan_dance adds to plan_cost
 // when reuse_penalty == 0 and seed_jitter == 0. For tests and reports.
 double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
