@@ -182,9 +182,18 @@ int run_dance(const DanceCliOptions& options) {
   context.alignment_json = sync::alignment_to_json(check);
   const std::string plan_json = sync::dance_plan_json(result, music, context);
   write_file_atomically(plan_path, [&](std::ostream& out) { out << plan_json; });
-  if (!options.report.empty())
-    sync::write_dance_report(options.report, written, result, music, analysis, music_path, output.string(),
-                             plan_path.string());
+  // The skating figures of the summary line: the report's own when it is written (it has run forward
+  // kinematics on the dance and its sources already), measured here otherwise.
+  sync::SkatingFigures skating, source_skating;
+  if (!options.report.empty()) {
+    const sync::ReportMetrics metrics = sync::write_dance_report(options.report, written, result, music, analysis,
+                                                                 music_path, output.string(), plan_path.string());
+    skating = metrics.skating;
+    source_skating = metrics.source_skating;
+  } else {
+    skating = sync::measure_skating_figures(written, motion::guess_world_up_axis(written));
+    source_skating = sync::source_skating_figures(result);
+  }
 
   std::string scene_summary;
   if (!options.blend.empty()) {
@@ -198,8 +207,7 @@ int run_dance(const DanceCliOptions& options) {
   std::cout << "music: " << music_path.string() << ", " << analysis.tempo_bpm << " BPM, " << music.beat_times_s.size()
             << " beats, " << analysis.duration_s << " s\n";
   std::cout << sync::dance_summary(result, music) << sync::alignment_summary(check)
-            << sync::skating_summary(sync::measure_skating_figures(written, motion::guess_world_up_axis(written)),
-                                     sync::source_skating_figures(result))
+            << sync::skating_summary(skating, source_skating)
             << sync::foot_moves_summary(result.foot_moves);
   std::cout << "wrote " << output.string() << " and " << plan_path.string()
             << (options.report.empty() ? std::string() : " and " + options.report) << "\n";
