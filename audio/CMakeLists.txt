@@ -5,6 +5,7 @@ add_library(cadence_audio
   onset.cpp
   tempo.cpp
   beats.cpp
+  rhythm_pattern.cpp
   analyze.cpp
   structure.cpp
 )
@@ -18,4 +19,4 @@ target_link_libraries(cadence_audio
   PRIVATE PkgConfig::SNDFILE kissfft::kissfft-float cadence_warnings)
 set_target_properties(cadence_audio PROPERTIES EXPORT_NAME audio POSITION_INDEPENDENT_CODE ON)
 install(TARGETS cadence_audio EXPORT cadenceTargets)
-cadence_public_headers(cadence_audio audio audio_file.h stft.h onset.h tempo.h beats.h analyze.h structure.h)
+cadence_public_headers(cadence_audio audio audio_file.h stft.h onset.h tempo.h beats.h rhythm_pattern.h analyze.h structure.h)

@@ -65,7 +65,8 @@ void finish_analysis(MusicAnalysis& out, OnsetProcessor& onset, WaveformAccumula
     msg << "): no tempo, no beats";
     out.warnings.push_back(msg.str());
     std::fill(out.envelope.values.begin(), out.envelope.values.end(), 0.0);
-    std::fill(out.envelope.low_values.begin(), out.envelope.low_values.end(), 0.0);
+    for (std::vector<double>* band : {&out.envelope.low_values, &out.envelope.mid_values, &out.envelope.high_values})
+      std::fill(band->begin(), band->end(), 0.0);
     out.warnings.push_back(name + ": no steady beat (confidence 0.00)");
     return;
   }

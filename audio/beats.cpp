@@ -69,14 +69,6 @@ double refine_peak(const std::vector<double>& o, std::size_t f) {
 
 namespace {
 
-// Largest value of v within +-reach frames of time t_s.
-double peak_near(const std::vector<double>& v, double frames_per_s, double t_s, long reach) {
-  const long c = std::lround(t_s * frames_per_s);
-  double mx = 0.0;
-  for (long j = std::max(0L, c - reach); j <= c + reach && j < static_cast<long>(v.size()); ++j) mx = std::max(mx, v[static_cast<std::size_t>(j)]);
-  return mx;
-}
-
 // Accent contrast of beats at a grouping period of k beats in v: the mean strength of the strongest
 // phase (i mod k) less the mean of the other phases, over the strongest (0: no grouping, 1: only one
 // phase has onsets).
@@ -85,7 +77,7 @@ double grouping_contrast(const std::vector<double>& v, double frames_per_s, cons
   std::vector<double> sum(k, 0.0);
   std::vector<double> count(k, 0.0);
   for (std::size_t i = 0; i < beats_s.size(); ++i) {
-    sum[i % k] += peak_near(v, frames_per_s, beats_s[i], reach);
+    sum[i % k] += envelope_peak_near(v, frames_per_s, beats_s[i], reach);
     count[i % k] += 1.0;
   }
   for (std::size_t j = 0; j < k; ++j) sum[j] = count[j] > 0.0 ? sum[j] / count[j] : 0.0;
@@ -117,12 +109,12 @@ int tatum_phase(const OnsetEnvelope& envelope, const std::vector<double>& beats_
   double full[2] = {0.0, 0.0}, bass[2] = {0.0, 0.0};
   const std::vector<double>& low = envelope.low_values.empty() ? envelope.values : envelope.low_values;
   for (std::size_t i = 0; i < n; ++i) {
-    const double o = peak_near(envelope.values, fps, beats_s[i], reach);
+    const double o = envelope_peak_near(envelope.values, fps, beats_s[i], reach);
     full[i % 2] += o;
-    bass[i % 2] += peak_near(low, fps, beats_s[i], reach);
+    bass[i % 2] += envelope_peak_near(low, fps, beats_s[i], reach);
     if (i + 1 < n) {
       on += o;
-      mid += peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+      mid += envelope_peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
     }
   }
   if (!(on > 0.0)) return -1;
@@ -183,7 +175,7 @@ void finish_track(BeatTrack& track, const OnsetEnvelope& envelope, const BeatOpt
   if (envelope.flux_scale > 0.0) {
     const long reach = std::max(1L, std::lround(0.02 * envelope.frames_per_s));
     for (std::size_t i = 0; i < track.beat_times_s.size(); ++i) {
-      const double flux = envelope.flux_scale * peak_near(envelope.values, envelope.frames_per_s, track.beat_times_s[i], reach);
+      const double flux = envelope.flux_scale * envelope_peak_near(envelope.values, envelope.frames_per_s, track.beat_times_s[i], reach);
       track.beat_confidence[i] *= std::min(1.0, flux / kMinBeatFlux);
     }
   }
@@ -229,8 +221,8 @@ LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<do
   const double fps = envelope.frames_per_s;
   const long reach = std::max(1L, std::lround(0.02 * fps));
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    e.on += peak_near(envelope.values, fps, beats_s[i], reach);
-    e.mid += peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+    e.on += envelope_peak_near(envelope.values, fps, beats_s[i], reach);
+    e.mid += envelope_peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
   }
   e.on /= static_cast<double>(n - 1);
   e.mid /= static_cast<double>(n - 1);
@@ -288,6 +280,33 @@ BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, cons
   return up;
 }
 
+// The rhythm-pattern phase decision (beats.h): the beats half a beat later, when the learned patterns fit
+// them clearly better. Each moved beat sits on the largest smoothed onset within +-20 ms of the midpoint.
+BeatTrack pattern_phase(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  const std::vector<RhythmPattern>& patterns = options.rhythm_patterns.empty() ? learned_rhythm_patterns() : options.rhythm_patterns;
+  if (patterns.empty() || track.beat_times_s.size() < 8) return track;
+  const PhaseScore score = score_phase(rhythm_grid(envelope, track.beat_times_s), patterns);
+  if (!(score.margin() > kRhythmPhaseMargin)) return track;
+  const double fps = envelope.frames_per_s;
+  const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * fps);
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  const long last = static_cast<long>(o.size()) - 1;
+  BeatTrack shifted;
+  shifted.tempo = track.tempo;
+  for (std::size_t i = 0; i + 1 < track.beat_times_s.size(); ++i) {
+    const long centre = std::lround(0.5 * (track.beat_times_s[i] + track.beat_times_s[i + 1]) * fps);
+    long best = std::clamp(centre, 0L, last);
+    for (long j = std::max(0L, centre - reach); j <= std::min(last, centre + reach); ++j)
+      if (o[static_cast<std::size_t>(j)] > o[static_cast<std::size_t>(best)]) best = j;
+    const double t = refine_peak(o, static_cast<std::size_t>(best)) / fps;
+    if (!shifted.beat_times_s.empty() && !(t > shifted.beat_times_s.back())) continue;
+    shifted.beat_times_s.push_back(t);
+    shifted.beat_strength.push_back(o[static_cast<std::size_t>(best)]);
+  }
+  finish_track(shifted, envelope, options);
+  return shifted;
+}
+
 }  // namespace
 
 BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options) {
@@ -297,6 +316,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options)
   BeatTrack track = track_level(envelope, tempo, options);
   const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
   if (options.metrical_check && !hinted) track = lift_tatum(envelope, relative_level(envelope, track, options), options);
+  if (options.rhythm_phase) track = pattern_phase(envelope, track, options);
   if (options.onset_start) move_to_onset_starts(track, envelope);
   return track;
 }
@@ -438,7 +458,7 @@ Downbeats estimate_downbeats(const OnsetEnvelope& envelope, const std::vector<do
   // Cue 1, bass onsets: bass onset strength at each beat (maximum within +-30 ms).
   const long reach = std::max(1L, std::lround(0.03 * fps));
   std::vector<double> bass(nb, 0.0);
-  for (std::size_t i = 0; i < nb; ++i) bass[i] = peak_near(source, fps, beat_times_s[i], reach);
+  for (std::size_t i = 0; i < nb; ++i) bass[i] = envelope_peak_near(source, fps, beat_times_s[i], reach);
   // Cue 2, harmonic change: distance between the mean tonal band levels of the beat starting at beat i and
   // of the beat before it (chords change at bar starts; Goto & Muraoka 1999 use the same cue).
   std::vector<double> change(nb, 0.0);

@@ -29,6 +29,12 @@
 // twice that at 2): the level is then the beat of a triple meter (Klapuri et al.'s measure level).
 // Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
 //
+// Rhythm-pattern phase (after the metrical level, before the onset start; audio/rhythm_pattern.h): the beats
+// are moved half a beat (to the midpoints between them) when the learned bar patterns of onsets in three
+// bands fit the shifted beats better, by a mean log-likelihood per beat of more than kRhythmPhaseMargin, than
+// the beats as tracked. Departure from Ellis 2007, whose phase is wherever the onsets are strongest: an
+// off-beat skank or hat louder than the kick pulls the DP half a beat late.
+//
 // Onset start (last, after the level is chosen): each beat moves back to the start of its onset's rise, the
 // first frame whose raw onset strength is at least half the onset's peak (within 80 ms). A drum hit rises
 // within a frame and stays on its peak; a bowed or swelling note, whose flux is spread over its slow attack,
@@ -45,6 +51,7 @@
 #include <vector>
 
 #include "audio/onset.h"
+#include "audio/rhythm_pattern.h"
 #include "audio/tempo.h"
 
 namespace cadence::audio {
@@ -57,6 +64,8 @@ struct BeatOptions {
   bool downbeats = true;                  // estimate bar starts
   bool metrical_check = true;             // halve a tatum-level track (see above)
   bool onset_start = true;                // report beats at the start of their onsets' rise (see above)
+  bool rhythm_phase = true;               // the rhythm-pattern phase decision (see above)
+  std::vector<RhythmPattern> rhythm_patterns;  // its patterns; empty: learned_rhythm_patterns()
   double min_downbeat_confidence = 0.1;   // relative contrast needed to report downbeats, >= 0
 };
 
@@ -88,6 +97,11 @@ constexpr double kPeriodicityFloor = 0.10;
 constexpr double kPeriodicityFull = 0.40;
 std::vector<double> beat_periodicity(const std::vector<double>& o, double frames_per_s,
                                      const std::vector<double>& beat_times_s);
+
+// Margin (mean log-likelihood per beat, rhythm_pattern.h) by which the half-beat-shifted beats must fit the
+// learned patterns better before the beats are moved. Chosen on the tuning half of audio-dev2 by
+// leave-one-file-out (docs/music-analysis.md, "Rhythm patterns").
+constexpr double kRhythmPhaseMargin = 1.0;
 
 struct Downbeats {
   std::vector<double> downbeat_times_s;

@@ -137,12 +137,15 @@ constexpr double kMaxAnalysisRateHz = 32000.0;
 constexpr double kTonalScale = 40.0;
 constexpr double kTonalMinHz = 60.0;
 constexpr double kTonalMaxHz = 2000.0;
+// Upper edge of the mid band and lower edge of the high band of OnsetEnvelope::mid_values / high_values.
+constexpr double kHighBandMinHz = 2000.0;
 
 struct Band {
   int first_bin = 0;
   double centre_hz = 0.0;
   std::vector<float> weights;  // triangular, area-normalized
   bool low = false;
+  bool high = false;
 };
 
 std::vector<Band> make_filterbank(const OnsetOptions& o, double rate_hz, int fft_size) {
@@ -173,6 +176,7 @@ std::vector<Band> make_filterbank(const OnsetOptions& o, double rate_hz, int fft
     }
     for (float& w : band.weights) w = static_cast<float>(w / area);
     band.low = mid * bin_hz <= o.low_band_max_hz;
+    band.high = mid * bin_hz > kHighBandMinHz;
     band.centre_hz = mid * bin_hz;
     bands.push_back(std::move(band));
   }
@@ -196,9 +200,21 @@ void validate_envelope(const OnsetEnvelope& envelope) {
     throw ParameterError("onset envelope: tonal_levels has " + std::to_string(envelope.tonal_levels.size()) +
                          " values, expected frames x tonal_band_count = " + std::to_string(envelope.values.size()) + " x " +
                          std::to_string(envelope.tonal_band_count));
-  if (!envelope.low_values.empty() && envelope.low_values.size() != envelope.values.size())
-    throw ParameterError("onset envelope: low_values has " + std::to_string(envelope.low_values.size()) +
-                         " frames, values has " + std::to_string(envelope.values.size()));
+  const auto check_length = [&](const std::vector<double>& band, const char* name) {
+    if (!band.empty() && band.size() != envelope.values.size())
+      throw ParameterError(std::string("onset envelope: ") + name + " has " + std::to_string(band.size()) +
+                           " frames, values has " + std::to_string(envelope.values.size()));
+  };
+  check_length(envelope.low_values, "low_values");
+  check_length(envelope.mid_values, "mid_values");
+  check_length(envelope.high_values, "high_values");
+}
+
+double envelope_peak_near(const std::vector<double>& v, double frames_per_s, double t_s, long reach) {
+  const long c = std::lround(t_s * frames_per_s);
+  double mx = 0.0;
+  for (long j = std::max(0L, c - reach); j <= c + reach && j < static_cast<long>(v.size()); ++j) mx = std::max(mx, v[static_cast<std::size_t>(j)]);
+  return mx;
 }
 
 struct OnsetProcessor::Impl {
@@ -214,6 +230,8 @@ struct OnsetProcessor::Impl {
   std::vector<float> current;
   std::vector<double> flux;
   std::vector<double> low_flux;
+  std::vector<double> mid_flux;
+  std::vector<double> high_flux;
   std::size_t tonal_first = 0, tonal_count = 0;  // bands [tonal_first, tonal_first + tonal_count)
   std::vector<std::uint8_t> tonal;
   bool finished = false;
@@ -232,16 +250,19 @@ struct OnsetProcessor::Impl {
     bands_log = (1.0f + static_cast<float>(options.log_gain) * bands_log).log() * static_cast<float>(1.0 / std::numbers::ln10);
     const auto lag = static_cast<std::size_t>(options.diff_frames);
     std::vector<float>& reference = history[index % lag];  // holds frame index - lag (zeros at start)
-    double total = 0.0, low = 0.0;
+    double total = 0.0, low = 0.0, high = 0.0;
     for (std::size_t b = 0; b < nb; ++b) {
       const double d = static_cast<double>(current[b]) - reference[b];
       if (d > 0.0) {
         total += d;
         if (bands[b].low) low += d;
+        if (bands[b].high) high += d;
       }
     }
     flux.push_back(total);
     low_flux.push_back(low);
+    mid_flux.push_back(total - low - high);
+    high_flux.push_back(high);
     for (std::size_t b = tonal_first; b < tonal_first + tonal_count; ++b)
       tonal.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(kTonalScale * current[b]), 0L, 255L)));
     // Store the maximum-filtered current frame as the reference for frame index + lag.
@@ -312,8 +333,12 @@ OnsetEnvelope OnsetProcessor::finish() {
   };
   env.flux_scale = normalize(m.flux);
   normalize(m.low_flux);
+  normalize(m.mid_flux);
+  normalize(m.high_flux);
   env.values = std::move(m.flux);
   env.low_values = std::move(m.low_flux);
+  env.mid_values = std::move(m.mid_flux);
+  env.high_values = std::move(m.high_flux);
   env.tonal_band_count = static_cast<int>(m.tonal_count);
   env.tonal_levels = std::move(m.tonal);
   if (env.tonal_band_count == 0) env.tonal_levels.clear();

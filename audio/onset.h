@@ -15,7 +15,8 @@
 //      filter over the reference frame suppresses vibrato);
 //   6. normalization: divided by the standard deviation over the file (values >= 0, dimensionless).
 // The same flux over the bands below low_band_max_hz is returned as low_values (bass/kick onsets), used to
-// find downbeats, and the log levels of the bands between 60 Hz and 2 kHz are kept per frame (quantized to
+// find downbeats; the flux of the bands between low_band_max_hz and 2 kHz and above 2 kHz as mid_values and
+// high_values (with low_values, the three bands of the rhythm patterns, rhythm_pattern.h); the log levels of the bands between 60 Hz and 2 kHz are kept per frame (quantized to
 // 8 bits) as tonal_levels, whose changes between beats reveal chord changes at bar starts.
 // Departure from the paper: 100 frames/s (the paper uses 200) is enough for beats.
 #pragma once
@@ -45,6 +46,8 @@ struct OnsetEnvelope {
   double frames_per_s = 0.0;       // frames per second (> 0 for a valid envelope)
   std::vector<double> values{};    // onset strength per frame, >= 0, normalized (std 1 unless silent)
   std::vector<double> low_values{};  // same for the bass bands only; may be empty (e.g. user-supplied)
+  std::vector<double> mid_values{};  // same for the bands from low_band_max_hz to 2 kHz; may be empty
+  std::vector<double> high_values{};  // same for the bands above 2 kHz; may be empty
   double flux_scale = 0.0;         // the standard deviation values were divided by (log10 level rises
                                    // summed over bands): values * flux_scale tells real onsets from the
                                    // leakage flicker of a steady tone. 0 = unknown (user-supplied envelope)
@@ -79,7 +82,10 @@ OnsetEnvelope onset_strength(std::span<const float> mono, double sample_rate_hz,
 
 // Validates a user-supplied envelope: ParameterError if frames_per_s <= 0, values contain a negative or
 // non-finite number, low_values is non-empty with a different length, or tonal_levels does not hold
-// values.size() x tonal_band_count entries.
+// values.size() x tonal_band_count entries. The same length rule holds for mid_values and high_values.
 void validate_envelope(const OnsetEnvelope& envelope);
+
+// Largest value of an envelope v (frames at frames_per_s) within +-reach frames of time t_s; 0 outside it.
+double envelope_peak_near(const std::vector<double>& v, double frames_per_s, double t_s, long reach);
 
 }  // namespace cadence::audio

@@ -16,7 +16,7 @@
 // Optionally scores another tracker's output: --other DIR holds NAME.txt files with one beat time per line.
 //
 //   score_beats CORPUS_DIR [--split all|tune|test] [--other DIR --other-name NAME] [--tempo-hint BPM]
-//               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off]
+//               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off] [--rhythm-phase on|off]
 //               [--diff-frames N] [--max-filter-bands N] [--onset-smoothing S]   (to tune on a split)
 // Prints one row per file and the means; exit code 0 (it is a report, not a test).
 #include <algorithm>
@@ -33,39 +33,21 @@
 #include <nlohmann/json.hpp>
 
 #include "audio/analyze.h"
+#include "bench/corpus.h"
 #include "core/beat_metrics.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
+using cadence::bench::corpus_files;
+using cadence::bench::read_times;
 
 namespace {
-
-std::vector<double> read_times(const fs::path& path) {
-  std::vector<double> out;
-  std::ifstream in(path);
-  double t;
-  while (in >> t) {
-    out.push_back(t);
-    // aubiotrack and similar tools may print extra columns; keep the first number of each line.
-    in.ignore(1 << 20, '\n');
-  }
-  return out;
-}
 
 double read_number(const fs::path& path) {
   std::ifstream in(path);
   double x = 0.0;
   in >> x;
   return x;
-}
-
-std::uint32_t fnv1a(const std::string& s) {
-  std::uint32_t h = 2166136261u;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 16777619u;
-  }
-  return h;
 }
 
 bool tempo_ok(double est, double ref, double tol = 0.04) { return ref > 0 && std::abs(est - ref) <= tol * ref; }
@@ -163,20 +145,6 @@ std::vector<double> reference_downbeats(const nlohmann::json& manifest, const st
   return out;
 }
 
-// The audio files with a .beats file beside them, in the chosen half (see the header), sorted.
-std::vector<fs::path> corpus_files(const fs::path& dir, const std::string& split) {
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const auto ext = e.path().extension();
-    if ((ext != ".wav" && ext != ".flac") || !fs::exists(fs::path(e.path()).replace_extension(".beats"))) continue;
-    const bool even = fnv1a(e.path().stem().string()) % 2 == 0;
-    if ((split == "tune" && !even) || (split == "test" && even)) continue;
-    files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
 // Analyzes one file, prints its row and adds it to the totals.
 void score_file(const fs::path& file, const Config& c, Totals& t) {
   const std::string name = file.stem().string();
@@ -262,6 +230,7 @@ int main(int argc, char** argv) {
     else if (key == "--prior-center") c.options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
     else if (key == "--prior-width") c.options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
     else if (key == "--metrical-check") c.options.beats.metrical_check = std::string(argv[i + 1]) == "on";
+    else if (key == "--rhythm-phase") c.options.beats.rhythm_phase = std::string(argv[i + 1]) == "on";
     else if (key == "--diff-frames") c.options.onset.diff_frames = std::stoi(argv[i + 1]);
     else if (key == "--max-filter-bands") c.options.onset.max_filter_bands = std::stoi(argv[i + 1]);
     else if (key == "--onset-smoothing") c.options.beats.onset_smoothing_s = std::stod(argv[i + 1]);

@@ -29,6 +29,7 @@ cadence_add_fuzzer(fuzz_audio
   ${PROJECT_SOURCE_DIR}/audio/onset.cpp
   ${PROJECT_SOURCE_DIR}/audio/tempo.cpp
   ${PROJECT_SOURCE_DIR}/audio/beats.cpp
+  ${PROJECT_SOURCE_DIR}/audio/rhythm_pattern.cpp
   ${PROJECT_SOURCE_DIR}/audio/analyze.cpp
   ${PROJECT_SOURCE_DIR}/audio/structure.cpp
 )

@@ -6,6 +6,7 @@ add_executable(tests_audio
   test_tempo.cpp
   test_beats.cpp
   test_meter.cpp
+  test_rhythm_pattern.cpp
   test_analyze.cpp
   test_structure.cpp
 )
