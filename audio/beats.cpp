@@ -281,7 +281,7 @@ BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, cons
 }
 
 // The rhythm-pattern phase decision (beats.h): the beats half a beat later, when the learned patterns fit
-// them clearly better. Each moved beat sits on the largest smoothed onset within +-20 ms of the midpoint.
+// them clearly better. Each moved beat sits on the largest smoothed onset within +-20 ms of its midpoint.
 BeatTrack pattern_phase(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
   const std::vector<RhythmPattern>& patterns = options.rhythm_patterns.empty() ? learned_rhythm_patterns() : options.rhythm_patterns;
   if (patterns.empty() || track.beat_times_s.size() < 8) return track;
@@ -291,13 +291,24 @@ BeatTrack pattern_phase(const OnsetEnvelope& envelope, const BeatTrack& track, c
   const std::vector<double> o = gaussian_smooth(envelope.values, options.onset_smoothing_s * fps);
   const long reach = std::max(1L, std::lround(0.02 * fps));
   const long last = static_cast<long>(o.size()) - 1;
+  // Candidate times: the midpoints, and half a beat before the first and after the last beat, which
+  // are kept only where the music sounds (the onset level track_level counts as active).
+  const std::vector<double>& b = track.beat_times_s;
+  const std::size_t n = b.size();
+  std::vector<double> centres{b[0] - 0.5 * (b[1] - b[0])};
+  for (std::size_t i = 0; i + 1 < n; ++i) centres.push_back(0.5 * (b[i] + b[i + 1]));
+  centres.push_back(b[n - 1] + 0.5 * (b[n - 1] - b[n - 2]));
+  const double active = options.silence_threshold * percentile(o, 90.0);
   BeatTrack shifted;
   shifted.tempo = track.tempo;
-  for (std::size_t i = 0; i + 1 < track.beat_times_s.size(); ++i) {
-    const long centre = std::lround(0.5 * (track.beat_times_s[i] + track.beat_times_s[i + 1]) * fps);
-    long best = std::clamp(centre, 0L, last);
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    const long centre = std::lround(centres[i] * fps);
+    if (centre < 0 || centre > last) continue;
+    long best = centre;
     for (long j = std::max(0L, centre - reach); j <= std::min(last, centre + reach); ++j)
       if (o[static_cast<std::size_t>(j)] > o[static_cast<std::size_t>(best)]) best = j;
+    const bool edge = i == 0 || i + 1 == centres.size();
+    if (edge && o[static_cast<std::size_t>(best)] < active) continue;
     const double t = refine_peak(o, static_cast<std::size_t>(best)) / fps;
     if (!shifted.beat_times_s.empty() && !(t > shifted.beat_times_s.back())) continue;
     shifted.beat_times_s.push_back(t);

@@ -20,15 +20,18 @@ namespace {
 constexpr double kFps = 100.0;
 
 // 20 s at 100 frames/s: a bass (low band) onset at each beat, a treble (high band) onset at each
-// midpoint, a weak mid-band onset at both; values is the sum of the bands.
+// midpoint, a weak mid-band onset at both, over a floor of 0.1 in the mid and high bands from the first
+// to the last beat (silence outside); values is the sum of the bands.
 OnsetEnvelope skank_envelope(const std::vector<double>& beats) {
   OnsetEnvelope e;
   e.frames_per_s = kFps;
   const std::size_t n = 2000;
   e.values.assign(n, 0.0);
   e.low_values.assign(n, 0.0);
-  e.mid_values.assign(n, 0.1);
-  e.high_values.assign(n, 0.1);
+  e.mid_values.assign(n, 0.0);
+  e.high_values.assign(n, 0.0);
+  for (auto f = static_cast<std::size_t>(std::lround(beats.front() * kFps)); f <= static_cast<std::size_t>(std::lround(beats.back() * kFps)); ++f)
+    e.mid_values[f] = e.high_values[f] = 0.1;
   auto put = [&](std::vector<double>& band, double t, double v) { band[static_cast<std::size_t>(std::lround(t * kFps))] += v; };
   for (std::size_t i = 0; i + 1 < beats.size(); ++i) {
     const double mid = 0.5 * (beats[i] + beats[i + 1]);
