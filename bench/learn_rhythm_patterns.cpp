@@ -66,6 +66,23 @@ double sq_distance(const std::vector<double>& a, const std::vector<double>& b) {
   return d;
 }
 
+// Mean of the rows of x labelled c and how many there are (the mean is zeros without any).
+struct ClusterMean {
+  std::vector<double> mean;
+  double count = 0.0;
+};
+ClusterMean cluster_mean(const std::vector<std::vector<double>>& x, const std::vector<int>& label, int c) {
+  ClusterMean out{std::vector<double>(x[0].size(), 0.0), 0.0};
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (label[i] == c) {
+      for (std::size_t j = 0; j < out.mean.size(); ++j) out.mean[j] += x[i][j];
+      out.count += 1.0;
+    }
+  if (out.count > 0.0)
+    for (double& m : out.mean) m /= out.count;
+  return out;
+}
+
 // k-means with k-means++ seeding (Arthur & Vassilvitskii 2007), fixed seed; returns each bar's cluster.
 std::vector<int> kmeans_once(const std::vector<std::vector<double>>& x, int k, unsigned seed) {
   std::mt19937 rng(seed);
@@ -88,17 +105,8 @@ std::vector<int> kmeans_once(const std::vector<std::vector<double>>& x, int k, u
           label[i] = c;
         }
     }
-    for (int c = 0; c < k; ++c) {
-      std::vector<double> sum(x[0].size(), 0.0);
-      int n = 0;
-      for (std::size_t i = 0; i < x.size(); ++i)
-        if (label[i] == c) {
-          for (std::size_t j = 0; j < sum.size(); ++j) sum[j] += x[i][j];
-          ++n;
-        }
-      if (n > 0)
-        for (std::size_t j = 0; j < sum.size(); ++j) centres[static_cast<std::size_t>(c)][j] = sum[j] / n;
-    }
+    for (int c = 0; c < k; ++c)
+      if (ClusterMean m = cluster_mean(x, label, c); m.count > 0.0) centres[static_cast<std::size_t>(c)] = std::move(m.mean);
   }
   return label;
 }
@@ -111,16 +119,9 @@ std::vector<int> kmeans(const std::vector<std::vector<double>>& x, int k, int re
     std::vector<int> label = kmeans_once(x, k, static_cast<unsigned>(r));
     double cost = 0.0;
     for (int c = 0; c < k; ++c) {
-      std::vector<double> mean(x[0].size(), 0.0);
-      double n = 0.0;
+      const ClusterMean m = cluster_mean(x, label, c);
       for (std::size_t i = 0; i < x.size(); ++i)
-        if (label[i] == c) {
-          for (std::size_t j = 0; j < mean.size(); ++j) mean[j] += x[i][j];
-          n += 1.0;
-        }
-      for (double& m : mean) m /= std::max(1.0, n);
-      for (std::size_t i = 0; i < x.size(); ++i)
-        if (label[i] == c) cost += sq_distance(x[i], mean);
+        if (label[i] == c) cost += sq_distance(x[i], m.mean);
     }
     if (cost < best_cost) {
       best_cost = cost;
@@ -151,18 +152,13 @@ std::vector<RhythmPattern> learn(const std::vector<std::vector<double>>& bars, i
   const int k = std::max(1, std::min(clusters, static_cast<int>(bars.size()) / 10));
   const std::vector<int> label = kmeans(bars, k, o.restarts);
   for (int c = 0; c < k; ++c) {
+    ClusterMean m = cluster_mean(bars, label, c);
+    const double n = m.count;
+    if (n == 0.0) continue;
     RhythmPattern p;
     p.beats_per_bar = meter;
-    p.mean.assign(dims, 0.0);
+    p.mean = std::move(m.mean);
     p.variance.assign(dims, 0.0);
-    double n = 0.0;
-    for (std::size_t i = 0; i < bars.size(); ++i)
-      if (label[i] == c) {
-        for (std::size_t j = 0; j < dims; ++j) p.mean[j] += bars[i][j];
-        n += 1.0;
-      }
-    if (n == 0.0) continue;
-    for (double& m : p.mean) m /= n;
     for (std::size_t i = 0; i < bars.size(); ++i)
       if (label[i] == c)
         for (std::size_t j = 0; j < dims; ++j) p.variance[j] += (bars[i][j] - p.mean[j]) * (bars[i][j] - p.mean[j]);
