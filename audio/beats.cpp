@@ -54,6 +54,19 @@ void validate(const BeatOptions& o) {
   if (!(o.onset_smoothing_s >= 0.0 && o.onset_smoothing_s <= 0.2)) fail("onset_smoothing_s", o.onset_smoothing_s, "must be in [0, 0.2]");
   if (!(o.silence_threshold > 0.0 && o.silence_threshold < 1.0)) fail("silence_threshold", o.silence_threshold, "must be in (0, 1)");
   if (!(o.min_downbeat_confidence >= 0.0)) fail("min_downbeat_confidence", o.min_downbeat_confidence, "must be >= 0");
+  for (std::size_t i = 0; i < o.rhythm_patterns.size(); ++i) {
+    const RhythmPattern& p = o.rhythm_patterns[i];
+    const std::string name = "beats: rhythm_patterns[" + std::to_string(i) + "]";
+    if (p.beats_per_bar != 3 && p.beats_per_bar != 4)
+      throw ParameterError(name + ".beats_per_bar=" + std::to_string(p.beats_per_bar) + " must be 3 or 4");
+    const auto values = static_cast<std::size_t>(p.positions() * kPatternBands);
+    if (p.mean.size() != values || p.variance.size() != values)
+      throw ParameterError(name + " has " + std::to_string(p.mean.size()) + " means and " + std::to_string(p.variance.size()) +
+                           " variances, expected " + std::to_string(values) + " each (positions x bands)");
+    for (std::size_t j = 0; j < values; ++j)
+      if (!std::isfinite(p.mean[j]) || !(p.variance[j] > 0.0) || !std::isfinite(p.variance[j]))
+        throw ParameterError(name + ": value " + std::to_string(j) + " must have a finite mean and a finite variance > 0");
+  }
 }
 
 // Sub-frame position of a local maximum at frame f (core/numerics.h's parabola through f - 1, f, f + 1);
@@ -336,6 +349,7 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo,
   validate(options);
   validate_envelope(envelope);
   BeatTrack track = track_level(envelope, tempo, options);
+  if (options.rhythm_phase) track = pattern_phase(envelope, track, options);
   if (options.onset_start) move_to_onset_starts(track, envelope);
   return track;
 }

@@ -65,7 +65,9 @@ struct BeatOptions {
   bool metrical_check = true;             // halve a tatum-level track (see above)
   bool onset_start = true;                // report beats at the start of their onsets' rise (see above)
   bool rhythm_phase = true;               // the rhythm-pattern phase decision (see above)
-  std::vector<RhythmPattern> rhythm_patterns;  // its patterns; empty: learned_rhythm_patterns()
+  std::vector<RhythmPattern> rhythm_patterns;  // its patterns; empty: learned_rhythm_patterns(). Each
+                                          // needs beats_per_bar 3 or 4, positions() x kPatternBands
+                                          // finite means and finite variances > 0 (else ParameterError)
   double min_downbeat_confidence = 0.1;   // relative contrast needed to report downbeats, >= 0
 };
 
@@ -85,7 +87,8 @@ struct BeatTrack {
 // Throws ParameterError for bad options or an invalid envelope.
 BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options = {});
 
-// Tracks beats following a given tempo estimate (e.g. computed once and reused).
+// Tracks beats following a given tempo estimate (e.g. computed once and reused): no metrical level
+// decisions, but the rhythm-pattern phase and the onset start as above.
 BeatTrack track_beats(const OnsetEnvelope& envelope, const TempoEstimate& tempo, const BeatOptions& options);
 
 // Periodicity of the (smoothed) onset envelope o around each beat: the normalized autocorrelation, over

@@ -156,6 +156,20 @@ TEST_CASE("track_beats moves beats tracked on a louder off-beat onto the bass", 
   }
 }
 
+TEST_CASE("track_beats rejects malformed rhythm patterns, naming the pattern", "[audio][rhythm_pattern]") {
+  const OnsetEnvelope e = skank_envelope(beats_at(1.0, 0.5, 19.0));
+  cadence::audio::BeatOptions options;
+  options.rhythm_patterns = {skank_pattern(), skank_pattern()};
+  options.rhythm_patterns[1].beats_per_bar = 5;
+  REQUIRE_THROWS_WITH(cadence::audio::track_beats(e, options), Catch::Contains("rhythm_patterns[1].beats_per_bar=5"));
+  options.rhythm_patterns[1] = skank_pattern();
+  options.rhythm_patterns[1].variance.pop_back();
+  REQUIRE_THROWS_WITH(cadence::audio::track_beats(e, options), Catch::Contains("rhythm_patterns[1] has 48 means and 47 variances"));
+  options.rhythm_patterns[1] = skank_pattern();
+  options.rhythm_patterns[1].variance[3] = 0.0;
+  REQUIRE_THROWS_WITH(cadence::audio::track_beats(e, options), Catch::Contains("rhythm_patterns[1]: value 3"));
+}
+
 TEST_CASE("the learned patterns leave the beats of a rock drum pattern where they are", "[audio][rhythm_pattern]") {
   const auto truth = cadence::test::beat_grid(0.3, 29.5, {112.0});
   const auto env = cadence::audio::onset_strength(cadence::test::drum_pattern(truth, 30.0, 22050.0), 22050.0);
