@@ -2,7 +2,8 @@
 // by construction: triple meter, accents on the off-beats, half-time drums, a tempo change, and a
 // dotted-rhythm accent pattern that puts the strongest periodicity at 3/2 of the beat.
 // Known failure, tagged [!mayfail] (docs/music-analysis.md, "Known failures"): with off-beat accents louder
-// than the on-beat kick the tracker follows the accents, half a beat late.
+// than the on-beat kick the tracker follows the accents, half a beat late; the learned rhythm patterns
+// (audio/rhythm_pattern.h) do not move this bare kick-and-click case, which none of their bars resembles.
 #include <cmath>
 #include <numbers>
 #include <random>
