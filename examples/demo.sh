@@ -12,9 +12,9 @@ cadence="${1:-$here/../build/cadence}"
 [[ -x "$cadence" ]] || { echo "demo: cadence binary not found (pass its path)" >&2; exit 1; }
 mkdir -p out
 # The database mixes four rigs (examples/README.md); every clip is retargeted onto the output skeleton,
-# here that of cmu_60_01 (the 31-joint ASF conversion, 60 fps). --variety 0.6 charges for re-played
-# material, so the dance draws on several clips of the CMU and salsa rigs instead of looping the two
-# easiest ones (chosen on this song; docs/retargeting.md).
+# here that of cmu_60_01 (the 31-joint ASF conversion, 60 fps). The planner's default variety term
+# charges for re-played material, so the dance draws on several clips of the CMU and salsa rigs instead
+# of looping the two easiest ones (docs/dance-synthesis.md, "Variety").
 music="$here/music/dev_hiphop_90.wav"
 blend=()
 if command -v blender >/dev/null; then
@@ -23,6 +23,6 @@ else
   echo "demo: no blender on PATH, so no out/dance.blend (apt-get install blender, or cadence scene later)"
 fi
 "$cadence" dance "$music" --db "$here/db" --index out/index.json \
-  --skeleton "$here/db/cmu_60_01.bvh" --variety 0.6 \
+  --skeleton "$here/db/cmu_60_01.bvh" \
   -o out/dance.bvh --plan out/dance.plan.json --report out/report.html --seed 1 "${blend[@]}"
 "$cadence" analyze "$music" --markers out/beats.txt --markers out/beats.csv --fps 60

@@ -27,7 +27,7 @@ struct DanceCliOptions {
   double fps = 0.0;              // 0: the database's
   std::uint64_t seed = 0;
   double max_speed_change = 0.25;
-  double variety = 0.0;          // planner cost per second of re-used source material (sync/synth/plan.h)
+  double variety = sync::kDefaultVariety;  // planner cost per second of re-used source material (sync/synth/plan.h)
   double junction_weight = sync::PlanOptions{}.junction_weight;  // structure term (sync/synth/plan.h)
   bool repeat_sections = false;  // a repeated section dances its first occurrence's source frames
   std::string skeleton;          // output rig; empty: the rig whose usable clips hold the most motion beats

@@ -41,9 +41,12 @@ constexpr const char* window_s = "window_s";
 constexpr const char* source_p99_acceleration = "source_p99_acceleration";
 }  // namespace key
 
-nlohmann::json variety_json(const VarietyMetrics& v, const std::vector<BeatClip>& clips) {
+nlohmann::json variety_json(const VarietyMetrics& v, const std::vector<BeatClip>& clips, const DancePlan& plan) {
   return {{"measured", "over the output frames: clips played, the largest share from one clip, the share whose "
                        "source frame an earlier segment already played, the longest run of such frames"},
+          {"clips_in_band", plan.band.clips_in_band},
+          {"source_s_in_band", plan.band.source_s_in_band},
+          {"variety_weight", plan.variety_weight},
           {"distinct_clips", v.distinct_clips},
           {"top_clip", v.top_clip >= 0 ? nlohmann::json(clips[static_cast<std::size_t>(v.top_clip)].name) : nlohmann::json(nullptr)},
           {"top_clip_share", v.top_clip_share},
@@ -137,7 +140,7 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
                                   {key::source_p99_acceleration, result.source_p99_acceleration}}},
               {"warnings", result.warnings},
               {"total_cost", result.plan.total_cost},
-              {"variety", variety_json(dance_variety(result), result.database.clips)},
+              {"variety", variety_json(dance_variety(result), result.database.clips, result.plan)},
               {key::segments, segments},
               {key::transitions, transitions}};
   for (const BeatClip& clip : clips) out["usable_clips"].push_back(clip.name);
@@ -160,6 +163,17 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
     sections.push_back(std::move(entry));
   }
   out["music"]["sections"] = std::move(sections);
+  // Whether the played material follows the music's intensity (plan.h intensity_following).
+  const IntensityFollowing intensity = intensity_following(result.graph, music, result.plan);
+  auto finite_or_null = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  json section_intensity = json::array();
+  for (std::size_t i = 0; i < intensity.section_strength.size(); ++i)
+    section_intensity.push_back({{"strength_quantile", intensity.section_strength[i]},
+                                 {"energy_quantile", finite_or_null(intensity.section_energy[i])}});
+  out["intensity"] = {{"measured", "quantiles of the music's onset strength over its beats and of the played motion "
+                                   "energy over the database's beat intervals"},
+                      {"step_rank_correlation", finite_or_null(intensity.step_rank_correlation)},
+                      {"sections", std::move(section_intensity)}};
   const JunctionPlacement placement = junction_placement(result.plan, music);
   out["junctions_on_bar_starts"] = placement.on_bar_starts;
   out["junctions_on_section_starts"] = placement.on_section_starts;

@@ -256,15 +256,27 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
       }
       return finish(std::move(result));
     }
-    // Take the offending jumps out of the graph and plan again.
+    // Take the offending jumps out of the graph and plan again, with every jump between the same two
+    // clips that matches no better (transition cost at least the offending one's): the junction's
+    // acceleration grows with the pose and velocity mismatch that cost measures, and regular clips hold
+    // such a jump at nearly every beat pair, more than max_replans re-plans would take out one by one.
     for (std::size_t k : offending) {
       const PlanSegment& from = result.plan.segments[k];
       const PlanSegment& to = result.plan.segments[k + 1];
       const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
       const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
-      std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(s)];
-      jumps.erase(std::remove_if(jumps.begin(), jumps.end(), [t](const BeatGraph::Jump& x) { return x.target == t; }),
-                  jumps.end());
+      double cost = std::numeric_limits<double>::infinity();
+      for (const BeatGraph::Jump& x : graph.jumps[static_cast<std::size_t>(s)])
+        if (x.target == t) cost = x.cost;
+      for (int u = graph.first_state[static_cast<std::size_t>(from.clip)]; u < graph.first_state[static_cast<std::size_t>(from.clip) + 1]; ++u) {
+        std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(u)];
+        jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
+                                   [&](const BeatGraph::Jump& x) {
+                                     return (u == s && x.target == t) ||
+                                            (graph.clip[static_cast<std::size_t>(x.target)] == to.clip && x.cost >= cost);
+                                   }),
+                    jumps.end());
+      }
     }
     if (better) {
       best = std::move(result);
@@ -330,7 +342,9 @@ std::string dance_summary(const DanceResult& result, const MusicBeats& music) {
   s << "variety: " << v.distinct_clips << " distinct clips, top clip " << v.top_clip_share << " of the output";
   if (v.top_clip >= 0) s << " (" << result.database.clips[static_cast<std::size_t>(v.top_clip)].name << ")";
   s << ", " << v.repeated_source_share << " of frames re-play source frames, longest repeat " << std::setprecision(1)
-    << v.longest_repeat_s << " s\n" << std::setprecision(2);
+    << v.longest_repeat_s << " s; " << result.plan.band.clips_in_band << " clips with " << result.plan.band.source_s_in_band
+    << " s of source in the speed band for " << result.plan.band.music_s << " s of music, variety weight "
+    << std::setprecision(2) << result.plan.variety_weight << "\n";
   if (!music.sections.empty()) {
     const JunctionPlacement placement = junction_placement(result.plan, music);
     int repeats = 0;

@@ -328,11 +328,15 @@ Knots repeat_knots(const Knots& played, const CostModel& model, int slack, std::
   return forced;
 }
 
-}  // namespace
+// The options the search runs with: the variety weight and the clip budget from the band material.
+PlanOptions scaled_variety(const PlanOptions& options, const BandMaterial& band) {
+  PlanOptions o = options;
+  o.variety = options.variety * band.variety_scale;
+  o.clip_budget_share = band.clip_budget_share;
+  return o;
+}
 
-DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
-  validate(options);
-  validate_structure(music);
+DancePlan plan_scaled(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
   DancePlan free_plan = plan_path(graph, music, options, nullptr);
   if (!options.repeat_sections) return free_plan;
   const int beats = static_cast<int>(music.beat_times_s.size());
@@ -352,6 +356,56 @@ DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const Plan
     }
   }
   return free_plan;
+}
+
+}  // namespace
+
+BandMaterial band_material(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
+  validate(options);
+  BandMaterial band;
+  band.music_s = music.duration_s;
+  band.clip_budget_share = options.clip_budget_share;
+  const std::vector<double>& bt = music.beat_times_s;
+  if (bt.size() >= 2) {
+    std::vector<double> intervals(bt.size() - 1);
+    for (std::size_t i = 0; i + 1 < bt.size(); ++i) intervals[i] = bt[i + 1] - bt[i];
+    const auto mid = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
+    std::nth_element(intervals.begin(), mid, intervals.end());
+    const double period = *mid;
+    const double lo = min_speed_ratio(options), hi = max_speed_ratio(options);
+    auto fits = [&](double source_s, double music_s) {
+      const double r = source_s / music_s;
+      return r >= lo * (1.0 - 1e-12) && r <= hi * (1.0 + 1e-12);
+    };
+    for (std::size_t c = 0; c + 1 < graph.first_state.size(); ++c) {
+      const int first = graph.first_state[c], end = graph.first_state[c + 1];
+      int fitting = 0;
+      auto interval = [&](int s) { return graph.time_s[static_cast<std::size_t>(s + 1)] - graph.time_s[static_cast<std::size_t>(s)]; };
+      for (int s = first; s + 1 < end; ++s) {
+        const double d = interval(s);
+        const bool fit = fits(d, period) || (s > first && fits(interval(s - 1) + d, period)) ||
+                         (s + 2 < end && fits(d + interval(s + 1), period));
+        if (!fit) continue;
+        ++fitting;
+        band.source_s_in_band += d;
+      }
+      if (fitting >= 2) ++band.clips_in_band;
+    }
+  }
+  if (band.music_s > 0.0) band.variety_scale = std::min(1.0, band.source_s_in_band / band.music_s);
+  if (band.clips_in_band > 0)
+    band.clip_budget_share = std::max(options.clip_budget_share, 1.0 / static_cast<double>(band.clips_in_band));
+  return band;
+}
+
+DancePlan plan_dance(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options) {
+  validate(options);
+  validate_structure(music);
+  const BandMaterial band = band_material(graph, music, options);
+  DancePlan plan = plan_scaled(graph, music, scaled_variety(options, band));
+  plan.band = band;
+  plan.variety_weight = options.variety * band.variety_scale;
+  return plan;
 }
 
 namespace {
@@ -647,9 +701,68 @@ double plan_cost(const BeatGraph& graph, const MusicBeats& music, const DancePla
   return total;
 }
 
-double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options) {
-  validate(options);
-  if (options.variety <= 0.0) return 0.0;
+namespace {
+
+// Spearman's rank correlation of two equally long series (ranks with ties shared as in quantiles()).
+double rank_correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  const std::vector<double> ra = quantiles(a), rb = quantiles(b);
+  const double n = static_cast<double>(ra.size());
+  double ma = 0.0, mb = 0.0;
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    ma += ra[i] / n;
+    mb += rb[i] / n;
+  }
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    sab += (ra[i] - ma) * (rb[i] - mb);
+    saa += (ra[i] - ma) * (ra[i] - ma);
+    sbb += (rb[i] - mb) * (rb[i] - mb);
+  }
+  if (!(saa > 0.0 && sbb > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return sab / std::sqrt(saa * sbb);
+}
+
+}  // namespace
+
+IntensityFollowing intensity_following(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan) {
+  IntensityFollowing out;
+  if (music.strength.empty() || music.strength.size() != music.beat_times_s.size()) return out;
+  const std::vector<double> strength_q = quantiles(music.strength);
+  const std::size_t sections = music.sections.size();
+  std::vector<int> section_of(music.beat_times_s.size(), -1);
+  out.section_strength.assign(sections, 0.0);
+  for (std::size_t i = 0; i < sections; ++i) {
+    const MusicSection& sec = music.sections[i];
+    for (int b = sec.first_beat; b < sec.first_beat + sec.beat_count && b < static_cast<int>(section_of.size()); ++b) {
+      section_of[static_cast<std::size_t>(b)] = static_cast<int>(i);
+      out.section_strength[i] += strength_q[static_cast<std::size_t>(b)] / sec.beat_count;
+    }
+  }
+  std::vector<double> energy_sum(sections, 0.0), beats_sum(sections, 0.0), step_music, step_energy;
+  for (const PlanSegment& seg : plan.segments) {
+    const int first = graph.first_state[static_cast<std::size_t>(seg.clip)];
+    for (std::size_t k = 0; k + 1 < seg.music_beats.size(); ++k) {
+      const int q = seg.source_beats[k + 1] - seg.source_beats[k], span = seg.music_beats[k + 1] - seg.music_beats[k];
+      double energy = 0.0;
+      for (int i = 0; i < q; ++i) energy += graph.energy_quantile[static_cast<std::size_t>(first + seg.source_beats[k] + i)] / q;
+      step_music.push_back(strength_q[static_cast<std::size_t>(seg.music_beats[k + 1])]);
+      step_energy.push_back(energy);
+      const int sec = section_of[static_cast<std::size_t>(seg.music_beats[k])];
+      if (sec < 0) continue;
+      energy_sum[static_cast<std::size_t>(sec)] += energy * span;
+      beats_sum[static_cast<std::size_t>(sec)] += span;
+    }
+  }
+  if (step_music.size() >= 3) out.step_rank_correlation = rank_correlation(step_music, step_energy);
+  for (std::size_t i = 0; i < sections; ++i)
+    out.section_energy.push_back(beats_sum[i] > 0.0 ? energy_sum[i] / beats_sum[i] : std::numeric_limits<double>::quiet_NaN());
+  return out;
+}
+
+double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& unscaled) {
+  validate(unscaled);
+  if (unscaled.variety <= 0.0) return 0.0;
+  const PlanOptions options = scaled_variety(unscaled, band_material(graph, music, unscaled));
   const std::vector<double>& bt = music.beat_times_s;
   const double budget_s = options.clip_budget_share * music.duration_s;
   std::vector<PlayedSpan> earlier;  // newest first

@@ -44,8 +44,12 @@
 //               clip among the last history_segments, of the overlap share of the step's source beats
 //               with that segment's, times variety_decay^(segments in between) - material played often
 //               and recently costs most; plus variety * the seconds a clip plays beyond its budget,
-//               clip_budget_share of the music's duration. Path-dependent, evaluated on the surviving path
-//               of each state as the repetition terms are (plan_variety_cost replays it on a plan).
+//               clip_budget_share of the music's duration. Both scale with the material the database has
+//               for the song (band_material): the weight is variety * min(1, source seconds in the speed
+//               band / the music's duration), so a database that must replay material is not pushed onto
+//               worse-aligned beats to avoid it, and the budget is at least 1 / (clips in band) of the
+//               music, so two clips that fit may share the song. Path-dependent, evaluated on the
+//               surviving path of each state as the repetition terms are (plan_variety_cost replays it).
 //   structure   junction_weight per jump at a music beat that starts no bar, half of it at a bar start
 //               inside a section, nothing at a section start (MusicBeats::bar_start_beats, sections):
 //               junctions fall on bars and phrases, and a change of section is where the material changes
@@ -89,6 +93,9 @@ struct MusicBeats {
   std::vector<MusicSection> sections;  // in order, disjoint; empty: no structure (no structure term)
 };
 
+// The default variety weight (see PlanOptions::variety), shared by the CLI's default.
+inline constexpr double kDefaultVariety = 1.0;
+
 struct PlanOptions {
   double max_speed_change = 0.25;   // speed ratio within [1 / (1 + x), 1 + x], x in (0, 1]
   bool allow_double = true;         // 2:1 (two motion beats per music beat)
@@ -110,8 +117,8 @@ struct PlanOptions {
   int history_segments = 16;        // how far back reuse is checked, segments
   int min_segment_beats = 1;        // shortest segment, music beat intervals, >= 1
   double hold_weight = 2.0;         // per second of missing source time at the music's ends
-  double variety = 0.0;             // per second of re-used material (0: alignment only), >= 0; the
-                                    // measured trade-off: docs/dance-synthesis.md ("Variety")
+  double variety = kDefaultVariety;  // per second of re-used material at full band material (0: alignment
+                                    // only), >= 0; chosen on measurements: docs/dance-synthesis.md ("Variety")
   double variety_decay = 0.7;       // weight of a re-use per segment in between, [0, 1]
   double clip_budget_share = 0.4;   // share of the music one clip may fill before variety applies, (0, 1]
   double junction_weight = 0.0;     // per jump off a bar start (see "structure"), >= 0
@@ -172,6 +179,21 @@ struct PlanRepeat {
   bool operator==(const PlanRepeat&) const = default;
 };
 
+// How much of the database fits the music's speed band, against the median music beat interval P: a
+// motion-beat interval of d s fits when a 1:1 step (d / P) or a 2:1 step with either neighbour
+// ((d + d') / P) over it has a speed ratio inside the band. Material only a 1:2 step fits does not count:
+// a skipped beat costs what a jump into recently used material does, so it does not spare a replay at
+// the alignment's price. A clip is in band when at least 2 of its intervals fit. The variety term's
+// weight and budget follow from it (see "variety" above).
+struct BandMaterial {
+  int clips_in_band = 0;
+  double source_s_in_band = 0.0;  // the fitting intervals' source seconds, summed over the clips
+  double music_s = 0.0;           // the music's duration, s
+  double variety_scale = 1.0;     // min(1, source_s_in_band / music_s); 1 for music of no duration
+  double clip_budget_share = 0.0; // max(PlanOptions::clip_budget_share, 1 / clips_in_band), <= 1
+};
+BandMaterial band_material(const BeatGraph& graph, const MusicBeats& music, const PlanOptions& options);
+
 struct DancePlan {
   std::vector<PlanSegment> segments;
   std::vector<PlanTransition> transitions;
@@ -180,6 +202,8 @@ struct DancePlan {
   double max_speed_ratio = 0.0;
   std::vector<PlanRepeat> repeated_sections;  // with repeat_sections: the repeats that dance their first
                                               // occurrence's knots
+  BandMaterial band;                          // the material in band, and the variety weight it gave
+  double variety_weight = 0.0;                // PlanOptions::variety * band.variety_scale, as planned
 };
 
 // Plans the dance. Throws Error ("too few usable motion beats ...") when no path satisfies the speed
@@ -198,8 +222,21 @@ struct JunctionPlacement {
 };
 JunctionPlacement junction_placement(const DancePlan& plan, const MusicBeats& music);
 
-// The variety term of a plan (see above), replayed segment by segment: what plan_dance adds to plan_cost
-// when reuse_penalty == 0 and seed_jitter == 0. For tests and reports.
+// Whether the played material follows the music's intensity. Quantiles as the intensity term uses them:
+// the onset strength's over the music's beats, the motion energy's over the database's beat intervals.
+struct IntensityFollowing {
+  // Spearman rank correlation, over the plan's steps, of the music's strength quantile at the step's
+  // end beat and the mean energy quantile of the source intervals it plays; NaN with fewer than 3 steps,
+  // no strengths or no spread.
+  double step_rank_correlation = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> section_strength;  // per MusicBeats section: mean strength quantile of its beats
+  std::vector<double> section_energy;    // per section: mean energy quantile played over its beat intervals
+                                         // (weighted by music beats; NaN where no step starts in it)
+};
+IntensityFollowing intensity_following(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan);
+
+// The variety term of a plan (see above, with the band_material scaling), replayed segment by segment:
+// what plan_dance adds to plan_cost when reuse_penalty == 0 and seed_jitter == 0. For tests and reports.
 double plan_variety_cost(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan, const PlanOptions& options);
 
 }  // namespace cadence::sync

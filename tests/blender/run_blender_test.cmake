@@ -1,6 +1,6 @@
 # cmake -DCADENCE=... -DBLENDER=... -DSCRIPT=import_bvh.py -DDATABASE=... -DMUSIC=... -DWORK_DIR=... -P run_blender_test.cmake
 #
-# 1. `cadence dance MUSIC --db WORK_DIR/db --skeleton DATABASE/cmu_60_01.bvh --variety 0.6 -o dance.bvh`
+# 1. `cadence dance MUSIC --db WORK_DIR/db --skeleton DATABASE/cmu_60_01.bvh -o dance.bvh`
 #    (the demo's dance) on a copy of the database (the index is not written into the source tree); the
 #    dance must use retargeted clips of at least two source rigs;
 # 2. `cadence inspect --json dance.bvh` for the frame and joint counts our reader sees;
@@ -11,7 +11,7 @@ skip_unless_installed(BLENDER blender "the Blender import test needs it")
 copy_database("${DATABASE}" "${WORK_DIR}")
 
 run_step(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" --skeleton "${DATABASE}/cmu_60_01.bvh"
-    --variety 0.6 -o "${WORK_DIR}/dance.bvh" --seed 1)
+    -o "${WORK_DIR}/dance.bvh" --seed 1)
 if(NOT out MATCHES "segments from [0-9]+ of [0-9]+ usable clips \\(([0-9]+) rigs, ([0-9]+) retargeted" OR CMAKE_MATCH_1 LESS 2
    OR CMAKE_MATCH_2 LESS 1)
   message(FATAL_ERROR "the dance does not use retargeted clips of two or more rigs:\n${out}")

@@ -1,7 +1,7 @@
 # cmake -DCADENCE=... -DBLENDER=... -DSCRIPT=check_scene.py -DDATABASE=... -DMUSIC=... -DWORK_DIR=... -P run_scene_test.cmake
 #
 # 1. the demo's dance and scene: `cadence dance MUSIC --db WORK_DIR/db -o dance.bvh --seed 1 --blend
-#    dance.blend --skeleton DATABASE/cmu_60_01.bvh --variety 0.6` on a copy of the database (as examples/demo.sh);
+#    dance.blend --skeleton DATABASE/cmu_60_01.bvh` on a copy of the database (as examples/demo.sh);
 # 2. `cadence inspect --json` of the dance and `cadence analyze --json` of the music, the references;
 # 3. `cadence scene --motion dance.bvh --music MUSIC --plan dance.plan.json -o scene.blend --blender BLENDER`;
 # 4. headless Blender opens dance.blend and scene.blend and checks each (check_scene.py); no temporary
@@ -11,7 +11,7 @@ skip_unless_installed(BLENDER blender "the Blender scene test needs it")
 copy_database("${DATABASE}" "${WORK_DIR}")
 
 run_step(out "${CADENCE}" dance "${MUSIC}" --db "${WORK_DIR}/db" -o "${WORK_DIR}/dance.bvh" --seed 1
-    --skeleton "${DATABASE}/cmu_60_01.bvh" --variety 0.6 --blend "${WORK_DIR}/dance.blend" --blender "${BLENDER}")
+    --skeleton "${DATABASE}/cmu_60_01.bvh" --blend "${WORK_DIR}/dance.blend" --blender "${BLENDER}")
 run_step(info "${CADENCE}" inspect --json "${WORK_DIR}/dance.bvh")
 file(WRITE "${WORK_DIR}/inspect.json" "${info}")
 run_step(out "${CADENCE}" analyze "${MUSIC}" --json "${WORK_DIR}/analysis.json")

@@ -239,6 +239,23 @@ TEST_CASE("junction blend windows span the local motion-beat period, without ove
 
 TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dance]") {
   const MusicBeats music = synthetic_music(0.52, 36);
+  // With and without the variety term: variety makes the plan enter every clip, and these periodic clips
+  // offer the same junction at nearly every beat pair, so the re-plan must take out all of them at once.
+  for (double variety : {0.0, 1.0, 2.0, 4.0}) {
+    DanceOptions free;
+    free.plan.variety = variety;
+    free.max_junction_acceleration_ratio = 0.0;  // unchecked
+    const DanceResult unchecked = synthesize_dance(select_usable_clips(synthetic_inputs()), music, free);
+    DanceOptions bounded = free;
+    bounded.max_junction_acceleration_ratio = 0.99 * unchecked.worst_junction_ratio;
+    const DanceResult result = synthesize_dance(select_usable_clips(synthetic_inputs()), music, bounded);
+    INFO("variety " << variety << ": unchecked worst " << unchecked.worst_junction_ratio << ", " << result.replans
+                    << " re-plans, worst " << result.worst_junction_ratio);
+    CHECK(result.replans >= 1);
+    CHECK(result.replans <= 3);
+    CHECK(result.warnings.empty());
+    CHECK(result.worst_junction_ratio <= bounded.max_junction_acceleration_ratio);
+  }
   DanceOptions free;
   free.max_junction_acceleration_ratio = 0.0;  // unchecked
   const DanceResult unchecked = synthesize_dance(select_usable_clips(synthetic_inputs()), music, free);
@@ -278,6 +295,15 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   const int s = result.graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
   const int t = result.graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
   for (const BeatGraph::Jump& jump : result.graph.jumps[static_cast<std::size_t>(s)]) REQUIRE(jump.target != t);
+  // So are the jumps between the same two clips that matched no better.
+  double broken_cost = 0.0;
+  for (const BeatGraph::Jump& jump : unchecked.graph.jumps[static_cast<std::size_t>(s)])
+    if (jump.target == t) broken_cost = jump.cost;
+  REQUIRE(broken_cost > 0.0);
+  for (int u = result.graph.first_state[static_cast<std::size_t>(from.clip)];
+       u < result.graph.first_state[static_cast<std::size_t>(from.clip) + 1]; ++u)
+    for (const BeatGraph::Jump& jump : result.graph.jumps[static_cast<std::size_t>(u)])
+      REQUIRE(!(result.graph.clip[static_cast<std::size_t>(jump.target)] == to.clip && jump.cost >= broken_cost));
   // What the synthesizer measured is what the alignment check measures on the motion.
   AlignmentInputs inputs;
   inputs.output = &result.motion;
@@ -451,3 +477,4 @@ TEST_CASE("a database of two rigs dances with clips of both on the output rig; a
   REQUIRE(on_stick.warnings.size() == 5);
   REQUIRE_THAT(on_stick.warnings.front(), Catch::Contains("daz_a.bvh") && Catch::Contains("in the output rig"));
 }
+

@@ -187,14 +187,12 @@ TEST_CASE("dance on every shared song keeps the hard bounds", "[sync][dance][sha
 }
 
 // The bundled demo as examples/demo.sh runs it: the clips of four rigs (CMU cgspeed, cgspeed 3ds Max, CMU
-// ASF, salsa Daz) retargeted onto cmu_60_01's skeleton, with --variety 0.6.
+// ASF, salsa Daz) retargeted onto cmu_60_01's skeleton, with the default variety term.
 TEST_CASE("dance on the bundled example database and music meets the alignment targets", "[sync][dance][example]") {
   test::TempDir dir;
   const Database db = annotate_copy(test::source_dir() / "examples" / "db", ".bvh", dir);
   const motion::Motion rig = motion::read_bvh(test::source_dir() / "examples" / "db" / "cmu_60_01.bvh");
-  DanceOptions options;
-  options.plan.variety = 0.6;
-  const Outcome o = dance(db, test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir, &rig, options);
+  const Outcome o = dance(db, test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav", dir, &rig, DanceOptions{});
   WARN("bundled example: " << alignment_summary(o.check));
   const ClipDatabase& database = o.result.database;
   REQUIRE(database.warnings.empty());  // every clip maps

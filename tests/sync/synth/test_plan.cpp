@@ -214,8 +214,10 @@ TEST_CASE("the reuse penalty makes the planner prefer fresh material", "[sync][p
         if (uses[{seg.clip, seg.source_beats[k]}]++ > 0) ++reused;
     return reused;
   };
+  // Alignment-only planning (no variety term), so the reuse penalty is the only thing against re-use.
   PlanOptions no_penalty;
   no_penalty.reuse_penalty = 0.0;
+  no_penalty.variety = 0.0;
   no_penalty.seed_jitter = 0.0;
   PlanOptions penalty = no_penalty;
   penalty.reuse_penalty = 1.0;
