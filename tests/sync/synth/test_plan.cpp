@@ -496,3 +496,78 @@ TEST_CASE("sections must be ordered, disjoint spans repeating earlier ones", "[s
   music.sections = {{0, 4, 1}, {4, 4, -1}};
   REQUIRE_THROWS_WITH(plan_dance(g, music, exact_options()), Catch::Contains("section 0"));
 }
+
+TEST_CASE("band material: source seconds that fit the speed band scale the variety weight", "[sync][plan][variety]") {
+  // Music at 0.5 s per beat for 20 s. Clip 0 at the music's tempo (4 s of intervals), clip 1 at half its
+  // period (2:1 fits: 2 s), clip 2 at double its period (only 1:2 fits: not counted), clip 3 one
+  // fitting interval only (not a clip in band, its 0.5 s counted).
+  auto grid = [](double period, int beats) {
+    std::vector<double> t;
+    for (int i = 0; i < beats; ++i) t.push_back(period * i);
+    return t;
+  };
+  const std::vector<std::vector<double>> clips = {grid(0.5, 9), grid(0.25, 9), grid(1.0, 6), {0.0, 0.5, 1.6}};
+  std::vector<std::vector<double>> energy;
+  for (const auto& c : clips) energy.emplace_back(c.size(), 0.5);
+  const BeatGraph g = tiny_graph(clips, energy, {});
+  MusicBeats music;
+  for (int i = 0; i <= 40; ++i) music.beat_times_s.push_back(0.5 * i);
+  music.duration_s = 20.0;
+  PlanOptions options = exact_options();
+  options.variety = 2.0;
+  const BandMaterial band = band_material(g, music, options);
+  CHECK(band.clips_in_band == 2);
+  CHECK(band.source_s_in_band == Approx(4.0 + 2.0 + 0.5));
+  CHECK(band.variety_scale == Approx(6.5 / 20.0));
+  CHECK(band.clip_budget_share == Approx(0.5));  // two clips in band may share the song
+  // Plenty of material: the full weight.
+  MusicBeats short_music = music;
+  short_music.beat_times_s.resize(9);
+  short_music.duration_s = 4.0;
+  CHECK(band_material(g, short_music, options).variety_scale == Approx(1.0));
+  CHECK(band_material(g, short_music, options).clip_budget_share == Approx(0.5));
+  // The plan records the weight it planned with, and plan_variety_cost replays the same scaling.
+  // Two clips at the tempo, 8 s of material for 20 s of music: they must be replayed, at 0.4 of the weight.
+  std::vector<std::tuple<int, int, double>> jumps;
+  for (int k = 2; k < 9; ++k) {
+    jumps.emplace_back(k, 9 + k - 2, 0.05);
+    jumps.emplace_back(9 + k, k - 2, 0.05);
+  }
+  const BeatGraph two = tiny_graph({grid(0.5, 9), grid(0.5, 9)}, {std::vector<double>(9, 0.5), std::vector<double>(9, 0.5)}, jumps);
+  const DancePlan plan = plan_dance(two, music, options);
+  CHECK(plan.variety_weight == Approx(2.0 * 8.0 / 20.0));
+  CHECK(plan.band.clips_in_band == 2);
+  CHECK(plan.total_cost == Approx(plan_cost(two, music, plan, options) + plan_variety_cost(two, music, plan, options)));
+}
+
+TEST_CASE("intensity following: per step and per section, from the plan's played material", "[sync][plan]") {
+  // Clip 0 calm (energy quantile 0.1), clip 1 energetic (0.9); the music quiet for 4 beats, loud for 4.
+  std::vector<double> beats;
+  for (int i = 0; i < 6; ++i) beats.push_back(0.5 * i);
+  const BeatGraph g = tiny_graph({beats, beats}, {std::vector<double>(6, 0.1), std::vector<double>(6, 0.9)}, {{4, 6, 0.1}});
+  MusicBeats music;
+  for (int i = 0; i < 9; ++i) {
+    music.beat_times_s.push_back(0.5 * i);
+    music.strength.push_back(i <= 4 ? 0.1 + 0.01 * i : 1.0 + 0.01 * i);
+  }
+  music.duration_s = 4.2;
+  music.sections = {{0, 4, -1}, {4, 5, -1}};
+  DancePlan follows;
+  follows.segments = {{0, {0, 1, 2, 3, 4}, {0, 1, 2, 3, 4}, {}}, {1, {4, 5, 6, 7, 8}, {0, 1, 2, 3, 4}, {}}};
+  const IntensityFollowing f = intensity_following(g, music, follows);
+  REQUIRE(f.section_strength.size() == 2);
+  CHECK(f.section_strength[0] < f.section_strength[1]);
+  CHECK(f.section_energy[0] == Approx(0.1));
+  CHECK(f.section_energy[1] == Approx(0.9));
+  CHECK(f.step_rank_correlation > 0.8);
+  // The other way round: calm material on the loud beats.
+  DancePlan against = follows;
+  against.segments[0].clip = 1;
+  against.segments[1].clip = 0;
+  const IntensityFollowing a = intensity_following(g, music, against);
+  CHECK(a.section_energy[0] == Approx(0.9));
+  CHECK(a.step_rank_correlation < -0.8);
+  // Without strengths there is nothing to follow.
+  music.strength.clear();
+  CHECK(std::isnan(intensity_following(g, music, follows).step_rank_correlation));
+}
