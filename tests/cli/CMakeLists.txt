@@ -16,6 +16,9 @@ add_executable(tests_cli
   test_scene.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/blend_scene.cpp
   ${PROJECT_SOURCE_DIR}/src/cli/cmd_scene.cpp
+  two_part_song.h
+  test_dance.cpp
+  ${PROJECT_SOURCE_DIR}/src/cli/cmd_dance.cpp
 )
 target_include_directories(tests_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tests_cli PRIVATE cadence::motion cadence::audio cadence::sync cadence_script_paths

@@ -14,6 +14,7 @@
 
 #include "cli/cli_fixture.h"
 #include "cli/cmd_analyze.h"
+#include "cli/two_part_song.h"
 #include "test_support.h"
 
 namespace {
@@ -23,34 +24,8 @@ using namespace cadence;
 using namespace cadence::cli;
 using Catch::Contains;
 
-constexpr double kRate = 22050.0;
-
-// Part A: a low kick on every beat under a sustained 220 Hz tone; part B: an off-beat high tone burst
-// and a 660 Hz square-ish chord. 120 BPM, `bars` bars of 4 beats per part, parts in `order`.
-std::vector<float> two_part_song(const std::string& order, int bars) {
-  const double period_s = 0.5;
-  const std::size_t per_part = static_cast<std::size_t>(bars * 4 * period_s * kRate);
-  std::vector<float> out(per_part * order.size() + static_cast<std::size_t>(0.5 * kRate), 0.0f);
-  for (std::size_t p = 0; p < order.size(); ++p) {
-    const bool a = order[p] == 'A';
-    for (std::size_t i = 0; i < per_part; ++i) {
-      const double t = static_cast<double>(i) / kRate;
-      const double in_beat = std::fmod(t, period_s);
-      double v = 0.0;
-      if (a) {
-        v += 0.15 * std::sin(2.0 * std::numbers::pi * 220.0 * t);
-        v += 0.6 * std::exp(-in_beat / 0.03) * std::sin(2.0 * std::numbers::pi * 60.0 * in_beat);
-      } else {
-        for (int h = 1; h <= 7; h += 2) v += 0.12 / h * std::sin(2.0 * std::numbers::pi * 660.0 * h * t);
-        const double off = std::fmod(t + 0.5 * period_s, period_s);
-        v += 0.4 * std::exp(-off / 0.01) * std::sin(2.0 * std::numbers::pi * 3000.0 * off);
-        v += 0.5 * std::exp(-in_beat / 0.01) * std::sin(2.0 * std::numbers::pi * 1500.0 * in_beat);
-      }
-      out[p * per_part + i] = static_cast<float>(v);
-    }
-  }
-  return out;
-}
+using test::kRate;
+using test::two_part_song;
 
 // The "sections" of an analysis JSON cover [0, duration_s) in order, their names follow their labels,
 // and "section_boundaries_s" are the starts of sections 1...

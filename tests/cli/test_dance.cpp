@@ -1,0 +1,81 @@
+// `cadence dance --repeat-sections` on a song with a real repeat: the repeat dances the source frames of
+// its first occurrence, as the plan JSON records them.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "audio/audio_file.h"
+#include "cli/cli_fixture.h"
+#include "cli/cmd_dance.h"
+#include "cli/two_part_song.h"
+#include "test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace cadence;
+using namespace cadence::cli;
+
+}  // namespace
+
+TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of its first occurrence",
+          "[cli][dance][sections]") {
+  test::TempDir dir;
+  const std::vector<float> song = test::two_part_song("ABAB", 6);
+  audio::write_wav_pcm16(dir / "abab.wav", song, test::kRate);
+  const fs::path db = test::source_dir() / "examples" / "db";
+  CLI::App app;
+  DanceCliOptions options;
+  setup_dance(app, options);
+  REQUIRE(test::parse_cli(app, {(dir / "abab.wav").string(), "--db", db.string(), "--index", (dir / "index.json").string(),
+                                "--skeleton", (db / "cmu_60_01.bvh").string(), "-o", (dir / "d.bvh").string(),
+                                "--repeat-sections"}) == -1);
+  std::ostringstream sink;
+  std::streambuf* old = std::cout.rdbuf(sink.rdbuf());
+  const int code = run_dance(options);
+  std::cout.rdbuf(old);
+  REQUIRE(code == kExitOk);
+  std::ifstream in(dir / "d.plan.json");
+  const nlohmann::json plan = nlohmann::json::parse(in);
+
+  // The knot played at each music beat: (clip, source beat), the later segment's at a junction.
+  std::map<int, std::pair<std::string, int>> knot;
+  for (const nlohmann::json& seg : plan["segments"]) {
+    const std::vector<int> music = seg["music_beats"].get<std::vector<int>>();
+    const std::vector<int> source = seg["source_beats"].get<std::vector<int>>();
+    for (std::size_t n = 0; n < music.size(); ++n) knot[music[n]] = {seg["clip"].get<std::string>(), source[n]};
+  }
+  int copies = 0;
+  for (const nlohmann::json& sec : plan["music"]["sections"]) {
+    if (sec["copied_beats"].is_null()) continue;
+    REQUIRE(sec["repeat_of"].get<int>() >= 0);
+    const int first = sec["copied_beats"]["first_beat"].get<int>();
+    const int source_first = sec["copied_beats"]["source_first_beat"].get<int>();
+    const int beats = sec["copied_beats"]["beats"].get<int>();
+    INFO("repeat from beat " << first << " of beat " << source_first << ", " << beats << " beats");
+    CHECK(beats >= 8);  // most of a 24-beat part
+    int compared = 0;
+    // Past the first copied knot (which a jump may reach), every knot of the first occurrence is danced again.
+    for (int k = 1; k <= beats; ++k) {
+      const auto original = knot.find(source_first + k);
+      if (original == knot.end()) continue;
+      const auto repeat = knot.find(first + k);
+      REQUIRE(repeat != knot.end());
+      CHECK(repeat->second == original->second);
+      ++compared;
+    }
+    CHECK(compared >= beats / 2);
+    ++copies;
+  }
+  CHECK(copies >= 1);
+  CHECK_THAT(sink.str(), Catch::Contains(std::to_string(copies) + " danced as their first occurrence"));
+}
