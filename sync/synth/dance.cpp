@@ -171,6 +171,9 @@ int source_frame_at(const RenderedSegment& segment, const motion::Motion& clip, 
   return static_cast<int>(std::lround(seconds_to_frames(source_s, clip.frame_time_s)));
 }
 
+// Relative difference of transition costs below which two jumps between the same clips count as one.
+constexpr double kSameJumpTolerance = 0.01;
+
 DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, const DanceOptions& options) {
   if (!(options.max_junction_acceleration_ratio >= 0.0) || options.max_replans < 0)
     throw ParameterError("dance: max_junction_acceleration_ratio must be >= 0 and max_replans >= 0");
@@ -257,9 +260,9 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
       return finish(std::move(result));
     }
     // Take the offending jumps out of the graph and plan again, with every jump between the same two
-    // clips that matches no better (transition cost at least the offending one's): the junction's
-    // acceleration grows with the pose and velocity mismatch that cost measures, and regular clips hold
-    // such a jump at nearly every beat pair, more than max_replans re-plans would take out one by one.
+    // clips whose transition cost is the offending one's (within kSameJumpTolerance): the same pose and
+    // velocity mismatch makes the same junction, and regular (periodic) clips hold such a jump at nearly
+    // every beat pair, more than max_replans re-plans would take out one by one.
     for (std::size_t k : offending) {
       const PlanSegment& from = result.plan.segments[k];
       const PlanSegment& to = result.plan.segments[k + 1];
@@ -273,7 +276,8 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
         jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
                                    [&](const BeatGraph::Jump& x) {
                                      return (u == s && x.target == t) ||
-                                            (graph.clip[static_cast<std::size_t>(x.target)] == to.clip && x.cost >= cost);
+                                            (graph.clip[static_cast<std::size_t>(x.target)] == to.clip &&
+                                             std::abs(x.cost - cost) <= kSameJumpTolerance * cost);
                                    }),
                     jumps.end());
       }

@@ -295,7 +295,7 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   const int s = result.graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
   const int t = result.graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
   for (const BeatGraph::Jump& jump : result.graph.jumps[static_cast<std::size_t>(s)]) REQUIRE(jump.target != t);
-  // So are the jumps between the same two clips that matched no better.
+  // So are the jumps between the same two clips with the same transition cost (within 1 %).
   double broken_cost = 0.0;
   for (const BeatGraph::Jump& jump : unchecked.graph.jumps[static_cast<std::size_t>(s)])
     if (jump.target == t) broken_cost = jump.cost;
@@ -303,7 +303,8 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   for (int u = result.graph.first_state[static_cast<std::size_t>(from.clip)];
        u < result.graph.first_state[static_cast<std::size_t>(from.clip) + 1]; ++u)
     for (const BeatGraph::Jump& jump : result.graph.jumps[static_cast<std::size_t>(u)])
-      REQUIRE(!(result.graph.clip[static_cast<std::size_t>(jump.target)] == to.clip && jump.cost >= broken_cost));
+      REQUIRE(!(result.graph.clip[static_cast<std::size_t>(jump.target)] == to.clip &&
+                std::abs(jump.cost - broken_cost) <= 0.01 * broken_cost));
   // What the synthesizer measured is what the alignment check measures on the motion.
   AlignmentInputs inputs;
   inputs.output = &result.motion;
