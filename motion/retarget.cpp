@@ -148,15 +148,28 @@ Mat3 nearest_rotation(const Mat3& h) {
 // wherever they determine the rotation, and the source joint's own rotation only fills in the rest.
 constexpr double kPriorWeight = 0.05;
 
+// Bones shorter than this fraction of the rig's rest height have no direction of their own.
+constexpr double kMinBoneLength = 1e-4;
+
 // ---- retargeting plan -----------------------------------------------------------------------------
 
 enum class Rule { carried, single, frame, kabsch };
 
+// A bone of (nearly) no rest length (cgspeed's LowerBack, Neck and LeftShoulder sit at their parent's
+// place) has no direction of its own. Its direction is that of the bone to the next joint down the chain
+// that lies elsewhere (bone_tip), with the joints between at rest: on the output side the rest direction
+// in j's frame, on the source side the tip's rest offset turned by the source joint's world rotation
+// (`source_carried`). Both rigs so treat a zero-length joint as part of its parent, which keeps the torso
+// standing (the pelvis gets its bone up the torso) and a trip there and back exact.
 struct Bone {
-  int output_end = -1;
-  int source_end = -1;
+  int output_end = -1;              // the mapped output joint the bone runs to (its role names the bone)
+  int source_end = -1;              // its source partner
+  int output_tip = -1;              // the joints whose rest positions give the bones' directions:
+  int source_tip = -1;              //   the ends, or the tips of zero-length bones (bone_tip)
+  bool source_carried = false;      // the source bone has no length: its direction is carried (above)
   Vec3 rest_output = Vec3::Zero();  // output rest direction (unit); = the bone in j's local frame
   Vec3 rest_source = Vec3::Zero();  // source rest direction (unit)
+  Vec3 source_offset = Vec3::Zero();  // source_carried: the tip's rest offset from the source joint
 };
 
 struct JointPlan {
@@ -229,6 +242,38 @@ std::vector<int> mapped_descendants(const Skeleton& output, const std::vector<in
 }
 
 
+// The joint of `skeleton` whose rest position, seen from `start`, gives the direction of the bone
+// start -> `end`: `end`, or for a bone shorter than `min_length` the first joint down the chain from
+// `end` that lies farther - towards `toward` (a joint below `end`, e.g. the partner of the next mapped
+// joint) when given, else through `end`'s only child. -1 when the chain ends or branches first.
+int bone_tip(const Skeleton& skeleton, const std::vector<Vec3>& rest, int start, int end, int toward,
+             double min_length) {
+  auto below = [&](int joint, int ancestor) {
+    for (int a = joint; a >= 0; a = skeleton.parents[static_cast<std::size_t>(a)])
+      if (a == ancestor) return true;
+    return false;
+  };
+  const bool guided = toward >= 0 && toward != end && below(toward, end);
+  int tip = end;
+  while ((rest[static_cast<std::size_t>(tip)] - rest[static_cast<std::size_t>(start)]).norm() < min_length) {
+    int next = -1;
+    if (guided) {
+      if (tip == toward) return -1;
+      next = toward;  // the child of tip on the path to `toward`
+      while (skeleton.parents[static_cast<std::size_t>(next)] != tip) next = skeleton.parents[static_cast<std::size_t>(next)];
+    } else {
+      for (int k = tip + 1; k < skeleton.joint_count(); ++k)
+        if (skeleton.parents[static_cast<std::size_t>(k)] == tip) {
+          if (next >= 0) return -1;  // a branch: no single chain to follow
+          next = k;
+        }
+      if (next < 0) return -1;
+    }
+    tip = next;
+  }
+  return tip;
+}
+
 Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, const JointMapping& m) {
   const Skeleton& src = source.skeleton;
   const std::vector<Vec3> src_rest = rest_joint_points(src);
@@ -256,12 +301,20 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
       Bone b;
       b.output_end = c;
       b.source_end = source_of[static_cast<std::size_t>(c)];
-      const Vec3 to = out_rest[static_cast<std::size_t>(c)] - out_rest[static_cast<std::size_t>(jp.output)];
-      const Vec3 ts = src_rest[static_cast<std::size_t>(b.source_end)] - src_rest[static_cast<std::size_t>(jp.source)];
-      // A bone of (nearly) no length in either rig has no direction to match.
-      if (to.norm() < 1e-4 * out_height || ts.norm() < 1e-4 * src_height) continue;
+      // Zero-length bones take the direction of the next bone down the chain (see Bone).
+      const std::vector<int> below = mapped_descendants(output, plan.plan_of, c);
+      b.output_tip = bone_tip(output, out_rest, jp.output, c, below.empty() ? -1 : below.front(),
+                              kMinBoneLength * out_height);
+      b.source_tip = bone_tip(src, src_rest, jp.source, b.source_end,
+                              below.empty() ? -1 : source_of[static_cast<std::size_t>(below.front())],
+                              kMinBoneLength * src_height);
+      if (b.output_tip < 0 || b.source_tip < 0) continue;  // no direction to match
+      b.source_carried = b.source_tip != b.source_end;
+      const Vec3 to = out_rest[static_cast<std::size_t>(b.output_tip)] - out_rest[static_cast<std::size_t>(jp.output)];
+      const Vec3 ts = src_rest[static_cast<std::size_t>(b.source_tip)] - src_rest[static_cast<std::size_t>(jp.source)];
       b.rest_output = to.normalized();
       b.rest_source = ts.normalized();
+      b.source_offset = ts;
       jp.bones.push_back(b);
     }
     if (jp.bones.size() == 1) {
@@ -295,8 +348,8 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
         const Bone& l = jp.bones[static_cast<std::size_t>(jp.left)];
         const Bone& r = jp.bones[static_cast<std::size_t>(jp.right)];
         auto lateral = [&](const std::vector<Vec3>& rest, bool is_source) {
-          return is_source ? Vec3(rest[static_cast<std::size_t>(l.source_end)] - rest[static_cast<std::size_t>(r.source_end)])
-                           : Vec3(rest[static_cast<std::size_t>(l.output_end)] - rest[static_cast<std::size_t>(r.output_end)]);
+          return is_source ? Vec3(rest[static_cast<std::size_t>(l.source_tip)] - rest[static_cast<std::size_t>(r.source_tip)])
+                           : Vec3(rest[static_cast<std::size_t>(l.output_tip)] - rest[static_cast<std::size_t>(r.output_tip)]);
         };
         jp.output_frame = frame_of(p.rest_output, lateral(out_rest, false)).transpose();
         jp.align = frame_of(p.rest_source, lateral(src_rest, true)) * jp.output_frame;
@@ -333,30 +386,32 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
 Mat3 mapped_rotation(const JointPlan& jp, const Mat3& up, const std::vector<Mat3>& src_rotation,
                      const std::vector<Vec3>& src_position) {
   const Mat3 carried = up * src_rotation[static_cast<std::size_t>(jp.source)] * jp.align;
-  auto source_dir = [&](int end) {
-    return Vec3(up * (src_position[static_cast<std::size_t>(end)] - src_position[static_cast<std::size_t>(jp.source)]));
+  const std::size_t js = static_cast<std::size_t>(jp.source);
+  auto source_dir = [&](const Bone& b) {
+    if (b.source_carried) return Vec3(up * (src_rotation[js] * b.source_offset));
+    return Vec3(up * (src_position[static_cast<std::size_t>(b.source_tip)] - src_position[js]));
   };
   switch (jp.rule) {
     case Rule::carried:
       return carried;
     case Rule::single: {
       const Bone& b = jp.bones.front();
-      const Vec3 d = source_dir(b.source_end);
+      const Vec3 d = source_dir(b);
       if (d.norm() < 1e-12) return carried;
       return swing(carried * b.rest_output, d.normalized()) * carried;
     }
     case Rule::frame: {
       const Bone& l = jp.bones[static_cast<std::size_t>(jp.left)];
       const Bone& r = jp.bones[static_cast<std::size_t>(jp.right)];
-      const Vec3 primary = source_dir(jp.bones[static_cast<std::size_t>(jp.primary)].source_end);
-      const Vec3 lateral = source_dir(l.source_end) - source_dir(r.source_end);
+      const Vec3 primary = source_dir(jp.bones[static_cast<std::size_t>(jp.primary)]);
+      const Vec3 lateral = source_dir(l) - source_dir(r);
       if (primary.norm() < 1e-12 || primary.cross(lateral).norm() < 1e-12) return carried;
       return frame_of(primary, lateral) * jp.output_frame;
     }
     case Rule::kabsch: {
       Mat3 h = kPriorWeight * carried;
       for (const Bone& b : jp.bones) {
-        const Vec3 d = source_dir(b.source_end);
+        const Vec3 d = source_dir(b);
         if (d.norm() > 1e-12) h += d.normalized() * b.rest_output.transpose();
       }
       return nearest_rotation(h);

@@ -6,7 +6,10 @@
 //    name tables do not know; other joints of the same name in both rigs are paired too.
 // 2. Bones: for each mapped output joint j, its bones run to its nearest mapped descendants c (through
 //    unmapped joints, which keep their rest pose, so each bone is rigid in j's frame). The source bone
-//    runs between the paired source joints, through whatever source joints lie between (animated).
+//    runs between the paired source joints, through whatever source joints lie between (animated). A
+//    bone of (nearly) no rest length (cgspeed's LowerBack at the Hips' place, Neck and the shoulders at
+//    Spine1's) takes the direction of the bone to the next joint down the chain that lies elsewhere,
+//    with the joints between at rest: on the source side it is carried by the source joint's rotation.
 // 3. World rotation G_j of each mapped output joint, per frame, from the source's world joint positions
 //    and rotations (W_s), all in the output's world frame (the up axes of both rigs' animations, read by
 //    guess_world_up_axis, are matched by the rotation M that turns one onto the other):

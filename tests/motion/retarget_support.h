@@ -14,6 +14,7 @@
 #include "motion/fk.h"
 #include "motion/motion.h"
 #include "motion/retarget.h"
+#include "motion/rotation.h"
 
 namespace cadence::test {
 
@@ -55,16 +56,19 @@ inline motion::Skeleton build_skeleton(const std::vector<JointSpec>& specs, cons
 inline Eigen::Vector3d mirror(const Eigen::Vector3d& v) { return {-v.x(), v.y(), v.z()}; }
 
 // cgspeed-named rig (Hips, LHipJoint, LeftUpLeg ...), T-pose, Y-up, about 17 units tall, ZYX.
-inline motion::Skeleton cgspeed_rig() {
+// `zero_length_bones`: as in the cgspeed files, LowerBack and the LHipJoint / RHipJoint sit at the Hips'
+// place, Neck and the shoulders (clavicle roots) at Spine1's, and the hip joints point down and forward.
+inline motion::Skeleton cgspeed_rig(bool zero_length_bones = false) {
+  const bool z = zero_length_bones;
   std::vector<JointSpec> specs = {
-      {"Hips", "", {0, 0.50, 0}},          {"LowerBack", "Hips", {0, 0.55, 0}},
+      {"Hips", "", {0, 0.50, 0}},          {"LowerBack", "Hips", {0, z ? 0.50 : 0.55, 0}},
       {"Spine", "LowerBack", {0, 0.62, 0.01}}, {"Spine1", "Spine", {0, 0.70, 0}},
-      {"Neck", "Spine1", {0, 0.83, 0}},    {"Head", "Neck", {0, 0.90, 0.01}},
+      {"Neck", "Spine1", {0, z ? 0.70 : 0.83, 0}},    {"Head", "Neck", {0, 0.90, 0.01}},
   };
   for (int side = 0; side < 2; ++side) {
     const std::string s = side == 0 ? "Left" : "Right";
-    auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
-    specs.push_back({s + "Shoulder", "Spine1", p(0.02, 0.80, 0)});
+    auto p = [&](double x, double y, double zz) { return side == 0 ? Eigen::Vector3d(x, y, zz) : mirror({x, y, zz}); };
+    specs.push_back({s + "Shoulder", "Spine1", z ? p(0, 0.70, 0) : p(0.02, 0.80, 0)});
     specs.push_back({s + "Arm", s + "Shoulder", p(0.16, 0.81, 0)});
     specs.push_back({s + "ForeArm", s + "Arm", p(0.32, 0.81, 0)});
     specs.push_back({s + "Hand", s + "ForeArm", p(0.46, 0.81, 0)});
@@ -72,8 +76,8 @@ inline motion::Skeleton cgspeed_rig() {
   for (int side = 0; side < 2; ++side) {
     const std::string s = side == 0 ? "Left" : "Right";
     auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
-    specs.push_back({std::string(side == 0 ? "L" : "R") + "HipJoint", "Hips", p(0.02, 0.48, 0)});
-    specs.push_back({s + "UpLeg", std::string(side == 0 ? "L" : "R") + "HipJoint", p(0.08, 0.47, 0)});
+    specs.push_back({std::string(side == 0 ? "L" : "R") + "HipJoint", "Hips", z ? p(0, 0.50, 0) : p(0.02, 0.48, 0)});
+    specs.push_back({s + "UpLeg", std::string(side == 0 ? "L" : "R") + "HipJoint", z ? p(0.04, 0.447, 0.025) : p(0.08, 0.47, 0)});
     specs.push_back({s + "Leg", s + "UpLeg", p(0.09, 0.26, 0.0)});
     specs.push_back({s + "Foot", s + "Leg", p(0.09, 0.04, -0.01)});
     specs.push_back({s + "ToeBase", s + "Foot", p(0.09, 0.0, 0.08)});
@@ -82,8 +86,10 @@ inline motion::Skeleton cgspeed_rig() {
 }
 
 // Daz-named rig (hip, abdomen, lThigh ...): arms 45 degrees down, longer legs, no toes, an unmapped
-// finger, Z-up rest, metres (about 1.7 tall), ZXY.
-inline motion::Skeleton daz_rig() {
+// finger, Z-up rest, metres (about 1.7 tall), ZXY. `buttocks`: as in the Daz files, the thighs hang from
+// lButtock / rButtock joints (unmapped) above and behind the hip, so the hip's bones to the thighs point
+// sideways, up and back - against a cgspeed rig's, which point down and forward.
+inline motion::Skeleton daz_rig(bool buttocks = false) {
   std::vector<JointSpec> specs = {
       {"hip", "", {0, 0.53, 0}},        {"abdomen", "hip", {0, 0.60, 0}}, {"chest", "abdomen", {0, 0.72, 0}},
       {"neck", "chest", {0, 0.85, 0}},  {"head", "neck", {0, 0.91, 0.01}},
@@ -101,7 +107,12 @@ inline motion::Skeleton daz_rig() {
   for (int side = 0; side < 2; ++side) {
     const std::string s = side == 0 ? "l" : "r";
     auto p = [&](double x, double y, double z) { return side == 0 ? Eigen::Vector3d(x, y, z) : mirror({x, y, z}); };
-    specs.push_back({s + "Thigh", "hip", p(0.09, 0.52, 0)});
+    if (buttocks) {
+      specs.push_back({s + "Buttock", "hip", p(0.07, 0.565, -0.01)});
+      specs.push_back({s + "Thigh", s + "Buttock", p(0.07, 0.55, -0.015)});
+    } else {
+      specs.push_back({s + "Thigh", "hip", p(0.09, 0.52, 0)});
+    }
     specs.push_back({s + "Shin", s + "Thigh", p(0.09, 0.28, 0.01)});
     specs.push_back({s + "Foot", s + "Shin", p(0.09, 0.04, 0)});
   }
@@ -145,10 +156,41 @@ struct BoneAngles {
   double chain_max_deg = 0.0;    // bones along limbs and the spine (one mapped child, or the primary)
   double lateral_max_deg = 0.0;  // bones from a central joint to a left/right joint (pelvis -> thigh)
   int chain_bones = 0;
+  int zero_length_source_bones = 0;  // measured against the next bone down the source chain
+  std::string worst_chain_bone;      // "output parent -> output child" of chain_max_deg
 };
 
+// The source joint whose direction from `from` is the direction of the source bone from -> `to`: `to`
+// itself, or, when that bone has no length at rest, the first joint below `to` that lies elsewhere,
+// following the child whose subtree holds a paired source joint (else an only child); -1 if none.
+inline int source_direction_tip(const motion::Skeleton& s, const std::vector<bool>& paired,
+                                const std::vector<Eigen::Vector3d>& rest, int from, int to, double min_length) {
+  auto holds_paired = [&](int k) {
+    for (int j = k; j < s.joint_count(); ++j) {
+      bool inside = false;
+      for (int a = j; a >= 0 && !inside; a = s.parents[static_cast<std::size_t>(a)]) inside = a == k;
+      if (inside && paired[static_cast<std::size_t>(j)]) return true;
+    }
+    return false;
+  };
+  int tip = to;
+  while (tip >= 0 && (rest[static_cast<std::size_t>(tip)] - rest[static_cast<std::size_t>(from)]).norm() < min_length) {
+    int next = -1, children = 0, only = -1;
+    for (int k = tip + 1; k < s.joint_count(); ++k) {
+      if (s.parents[static_cast<std::size_t>(k)] != tip) continue;
+      ++children;
+      only = k;
+      if (next < 0 && holds_paired(k)) next = k;
+    }
+    tip = next >= 0 ? next : (children == 1 ? only : -1);
+  }
+  return tip;
+}
+
 // Angle between each mapped output bone (mapped joint -> nearest mapped descendant) and the source bone
-// between the paired joints, in the output's world frame, largest over frames.
+// between the paired joints, in the output's world frame, largest over frames. A source bone of no
+// length is measured as the bone to source_direction_tip with the joints between at rest (their
+// rotations zeroed): the direction the retarget carries for it (motion/retarget.cpp, Bone).
 inline BoneAngles bone_angles(const motion::Motion& source, const motion::RetargetResult& result,
                               const motion::JointMapping& mapping) {
   using motion::JointRole;
@@ -161,6 +203,11 @@ inline BoneAngles bone_angles(const motion::Motion& source, const motion::Retarg
   std::vector<int> pair_of(static_cast<std::size_t>(out.joint_count()), -1);
   for (std::size_t i = 0; i < mapping.pairs.size(); ++i) pair_of[static_cast<std::size_t>(mapping.pairs[i].output)] = static_cast<int>(i);
   auto central = [](const std::optional<JointRole>& r) { return r && motion::mirror_role(*r) == *r; };
+  const motion::Skeleton& src = source.skeleton;
+  std::vector<bool> source_paired(static_cast<std::size_t>(src.joint_count()), false);
+  for (const motion::JointPair& p : mapping.pairs) source_paired[static_cast<std::size_t>(p.source)] = true;
+  const std::vector<Eigen::Vector3d> src_rest = motion::rest_points(src);
+  const double src_height = motion::rest_height(src, motion::guess_up_axis(src));
   BoneAngles angles;
   for (const motion::JointPair& child : mapping.pairs) {
     int a = out.parents[static_cast<std::size_t>(child.output)];
@@ -168,10 +215,22 @@ inline BoneAngles bone_angles(const motion::Motion& source, const motion::Retarg
     if (a < 0) continue;
     const motion::JointPair& parent = mapping.pairs[static_cast<std::size_t>(pair_of[static_cast<std::size_t>(a)])];
     const bool lateral = central(parent.role) && child.role && !central(child.role);
+    const int tip = source_direction_tip(src, source_paired, src_rest, parent.source, child.source, 1e-4 * src_height);
+    if (tip < 0) continue;
+    motion::PointMatrix carried;
+    if (tip != child.source) {
+      ++angles.zero_length_source_bones;
+      motion::Motion still = source;
+      for (int k = src.parents[static_cast<std::size_t>(tip)]; k != parent.source; k = src.parents[static_cast<std::size_t>(k)])
+        for (int c : motion::rotation_columns(src, k))
+          if (c >= 0) still.channels.col(c).setZero();
+      carried = motion::forward_kinematics(still, o);
+    }
+    const motion::PointMatrix& pts = tip != child.source ? carried : ps;
     double worst = 0.0;
     for (int f = 0; f < result.motion.frame_count(); ++f) {
       const int fs = f + result.first_source_frame;
-      const Eigen::Vector3d ds = up * (point_of(ps, fs, child.source) - point_of(ps, fs, parent.source));
+      const Eigen::Vector3d ds = up * (point_of(pts, fs, tip) - point_of(pts, fs, parent.source));
       const Eigen::Vector3d d_out = point_of(po, f, child.output) - point_of(po, f, parent.output);
       if (ds.norm() < 1e-9 || d_out.norm() < 1e-9) continue;
       const double c = std::clamp(ds.normalized().dot(d_out.normalized()), -1.0, 1.0);
@@ -180,6 +239,8 @@ inline BoneAngles bone_angles(const motion::Motion& source, const motion::Retarg
     if (lateral) {
       angles.lateral_max_deg = std::max(angles.lateral_max_deg, worst);
     } else {
+      if (worst > angles.chain_max_deg || angles.worst_chain_bone.empty())
+        angles.worst_chain_bone = out.names[static_cast<std::size_t>(parent.output)] + " -> " + out.names[static_cast<std::size_t>(child.output)];
       angles.chain_max_deg = std::max(angles.chain_max_deg, worst);
       ++angles.chain_bones;
     }
