@@ -58,6 +58,8 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
                  "when no faster than this, m/s (0: set down after the contact)")
       ->capture_default_str()->check(CLI::Range(0.0, 10.0));
   sub.add_option("--skeleton", options.skeleton, "BVH whose skeleton the output uses; clips of other rigs are retargeted onto it (default: the rig whose usable clips hold the most motion beats)");
+  sub.add_option("--joint-map", options.joint_map,
+                 "joint map for a rig the name tables do not know: lines SOURCE_JOINT OUTPUT_JOINT, used for the clips whose rig has every source joint it names (as `cadence retarget`)");
   sub.add_option("--report", options.report, "also write the HTML alignment report (as `cadence report`)");
   sub.add_option("--blend", options.blend, "also write a ready Blender scene of the dance (as `cadence scene`)");
   sub.add_option("--blender", options.blender, "Blender executable for --blend (default: `blender` on PATH)");
@@ -127,7 +129,9 @@ int run_dance(const DanceCliOptions& options) {
   for (const motion::ClipAnnotation& clip : index.clips) refuse_same_file(output, database / clip.path);
   std::optional<motion::Motion> skeleton_source;
   if (!options.skeleton.empty()) skeleton_source = motion::read_bvh(options.skeleton);
-  sync::ClipDatabase db = sync::load_clip_database(database, index, skeleton_source ? &*skeleton_source : nullptr);
+  const motion::JointMap joint_map = options.joint_map.empty() ? motion::JointMap{} : motion::read_joint_map(options.joint_map);
+  sync::ClipDatabase db =
+      sync::load_clip_database(database, index, skeleton_source ? &*skeleton_source : nullptr, joint_map);
   for (const std::string& w : db.warnings) std::cerr << "warning: " << w << "\n";
   if (!db.skeleton_choice.empty()) std::cout << db.skeleton_choice << "\n";
   std::cout << "database: " << db.clips.size() << " usable clips of " << index.clips.size() << " ("

@@ -9,7 +9,7 @@
 namespace cadence::sync {
 
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
-                                const motion::Motion* rig) {
+                                const motion::Motion* rig, const motion::JointMap& joint_map) {
   // Usability is decided from the index before any file is read; the output rig is chosen by
   // select_usable_clips among the clips read (the same choice: skipped clips hold fewer than 2 beats).
   std::vector<std::string> warnings;
@@ -32,7 +32,7 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
     in.beat_confidence = std::clamp(clip.beats.confidence, 0.0, 1.0);
     inputs.push_back(std::move(in));
   }
-  ClipDatabase db = select_usable_clips(std::move(inputs), rig);
+  ClipDatabase db = select_usable_clips(std::move(inputs), rig, joint_map);
   warnings.insert(warnings.end(), db.warnings.begin(), db.warnings.end());
   db.warnings = std::move(warnings);
   return db;

@@ -18,7 +18,8 @@ namespace cadence::sync {
 // are read (motion::read_bvh) with their planning_beats (the index's energy per beat where the beats are
 // all kept) and, on another rig, retargeted onto the output skeleton or skipped when they do not map.
 // Throws IoError / ParseError from reading, Error when no clip is usable.
+// `joint_map`: as select_usable_clips'.
 ClipDatabase load_clip_database(const std::filesystem::path& directory, const motion::MotionIndex& index,
-                                const motion::Motion* rig = nullptr);
+                                const motion::Motion* rig = nullptr, const motion::JointMap& joint_map = {});
 
 }  // namespace cadence::sync

@@ -36,7 +36,8 @@ std::vector<double> beats_after_dropped_frames(std::vector<double> beat_times_s,
 
 }  // namespace
 
-ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig) {
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig,
+                                 const motion::JointMap& joint_map) {
   ClipDatabase db;
   const bool rig_given = rig != nullptr;
   std::string reference_name;
@@ -71,6 +72,8 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
       order.push_back(i);
   for (std::size_t i = 0; i < inputs.size(); ++i)
     if (order.empty() || i != order.front()) order.push_back(i);
+  if (!reference_name.empty()) check_joint_map_outputs(joint_map, db.skeleton);
+  bool joint_map_used = false;
   std::vector<std::string> rig_keys;
   for (std::size_t i : order) {
     ClipInput& in = inputs[i];
@@ -82,7 +85,10 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
     std::optional<motion::Motion> on_output = retarget_by_name(in.motion, db.skeleton);
     const bool retargeted = !on_output;
     if (retargeted) {
-      const motion::JointMapping mapping = motion::map_joints(in.motion.skeleton, db.skeleton);
+      const bool use_map = joint_map_applies(joint_map, in.motion.skeleton);
+      joint_map_used = joint_map_used || use_map;
+      const motion::JointMapping mapping =
+          motion::map_joints(in.motion.skeleton, db.skeleton, use_map ? joint_map : motion::JointMap{});
       if (!mapping.maps()) {
         db.warnings.push_back(unmappable_rig_warning(in.name, reference_name, mapping));
         continue;
@@ -115,6 +121,8 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }
+  if (!joint_map.entries.empty() && !joint_map_used)
+    db.warnings.push_back(joint_map.path + ": the joint map applies to no clip of another rig (none holds all of its source joints)");
   if (db.clips.empty()) {
     // Name why (the first few skipped clips): the caller gets no database to print the warnings of.
     std::string reasons;

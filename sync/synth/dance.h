@@ -65,8 +65,12 @@ struct ClipDatabase {
 //    an added T-pose frame the retargeting left out (beats before it are dropped); the source's frame
 //    time is kept; its energy per beat is recomputed on the output skeleton (units of the output rig).
 // The rest are skipped with a warning naming the clip and why (too few beats, missing joint roles).
-// Throws Error when no clip is usable.
-ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig = nullptr);
+// `joint_map` (a --joint-map file) is used for the clips of another rig that it applies to
+// (joint_map_applies, sync/synth/rig.h: their rig holds every source joint it names); a map that applies to
+// no clip gives a warning. Throws ParseError for a map line naming an output joint the output skeleton
+// lacks (or map_joints' errors), Error when no clip is usable.
+ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Motion* rig = nullptr,
+                                 const motion::JointMap& joint_map = {});
 
 // "2 rigs, 5 retargeted onto the output skeleton": how many source rigs the usable clips of `database`
 // (or, with `used`, those clip indices) come from, and how many of them were retargeted.

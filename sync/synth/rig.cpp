@@ -4,6 +4,8 @@
 #include <map>
 #include <set>
 
+#include "core/error.h"
+
 namespace cadence::sync {
 
 std::string rig_key(std::vector<std::string> names) {
@@ -42,6 +44,19 @@ std::string unmappable_rig_warning(const std::string& clip, const std::string& r
     roles += (roles.empty() ? "" : ", ") + std::string(motion::joint_role_name(r));
   return other_rig_warning(clip, reference) + " and do not map onto it: no joint for " + roles +
          (source_side ? " in the clip's rig" : " in the output rig");
+}
+
+bool joint_map_applies(const motion::JointMap& joint_map, const motion::Skeleton& source) {
+  return !joint_map.entries.empty() &&
+         std::all_of(joint_map.entries.begin(), joint_map.entries.end(),
+                     [&](const motion::JointMapEntry& e) { return source.find_joint(e.source) >= 0; });
+}
+
+void check_joint_map_outputs(const motion::JointMap& joint_map, const motion::Skeleton& output) {
+  for (const motion::JointMapEntry& e : joint_map.entries)
+    if (output.find_joint(e.output) < 0)
+      throw ParseError(joint_map.path, static_cast<std::size_t>(e.line),
+                       "output joint '" + e.output + "' is not a joint of the output rig");
 }
 
 }  // namespace cadence::sync

@@ -37,4 +37,10 @@ std::string other_rig_warning(const std::string& clip, const std::string& refere
 std::string unmappable_rig_warning(const std::string& clip, const std::string& reference,
                                    const motion::JointMapping& mapping);
 
+// A joint map (--joint-map) is written for one source rig: it applies to a clip whose rig holds every
+// source joint it names (and is then passed to motion::map_joints); other clips map without it.
+bool joint_map_applies(const motion::JointMap& joint_map, const motion::Skeleton& source);
+// Throws ParseError "map:line: ..." for a map line naming an output joint the output skeleton lacks.
+void check_joint_map_outputs(const motion::JointMap& joint_map, const motion::Skeleton& output);
+
 }  // namespace cadence::sync

@@ -94,6 +94,27 @@ cadence_cli_test(dance_unmappable_rig 1 "error: no usable clips[^\n]*maps onto t
   dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${PROJECT_SOURCE_DIR}/examples/db
   --index ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable_index.json --skeleton ${fixtures}/two_joint.bvh
   -o ${CMAKE_CURRENT_BINARY_DIR}/dance_unmappable.bvh)
+# dance --joint-map: a database whose only clip (cmu_60_01 with its joints renamed j0, j1, ...) maps onto the
+# output skeleton (cmu_60_01's) only with the map; without it nothing is usable.
+set(renamed_dir ${CMAKE_CURRENT_BINARY_DIR}/dance_renamed)
+add_test(NAME cli.dance_renamed_rig_setup
+  COMMAND ${CMAKE_COMMAND} -DIN=${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh -DOUT_DIR=${renamed_dir}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/renamed_rig.cmake)
+set_tests_properties(cli.dance_renamed_rig_setup PROPERTIES FIXTURES_SETUP dance_renamed_rig)
+cadence_cli_test(dance_joint_map 0 "database: 1 usable clips of 1 \\(1 rig, 1 retargeted onto the output skeleton; 0 skipped\\).*dance: "
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${renamed_dir}/db
+  --index ${renamed_dir}/index.json --skeleton ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  --joint-map ${renamed_dir}/renamed.map -o ${renamed_dir}/dance.bvh)
+cadence_cli_test(dance_without_joint_map 1 "error: no usable clips[^\n]*renamed\\.bvh: skipped, [^\n]*do not map onto it: no joint for [^\n]*in the clip's rig"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${renamed_dir}/db
+  --index ${renamed_dir}/no_map_index.json --skeleton ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  -o ${renamed_dir}/no_dance.bvh)
+cadence_cli_test(dance_joint_map_unknown_joint 1 "error: [^\n]*joint_map_unknown\\.txt:3: output joint 'no_such_joint' is not a joint of the output rig"
+  dance ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav --db ${renamed_dir}/db
+  --index ${renamed_dir}/bad_map_index.json --skeleton ${PROJECT_SOURCE_DIR}/examples/db/cmu_60_01.bvh
+  --joint-map ${fixtures}/joint_map_unknown.txt -o ${renamed_dir}/bad_map_dance.bvh)
+set_tests_properties(cli.dance_joint_map cli.dance_without_joint_map cli.dance_joint_map_unknown_joint
+  PROPERTIES FIXTURES_REQUIRED dance_renamed_rig)
 cadence_cli_test(analyze_sections 0 "sections: [0-9]+ \\(A at 0\\.00 s"
   analyze ${PROJECT_SOURCE_DIR}/examples/music/dev_hiphop_90.wav)
 cadence_cli_test(dance_bad_junction_weight 2 "--junction-weight"
