@@ -539,8 +539,12 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
   std::size_t cross_ok = 0, cross_total = 0, joints_ok = 0;
   std::vector<double> cross_shares, joint_shares;
   std::string worst_at;
+  std::ostringstream per_clip;  // the clips that miss on some rig: beats, misses, worst share and rig
   for (const SharedClip& c : clips) {
     const MotionBeats source = detect_motion_beats(c.motion, by_roles);
+    int misses = 0;
+    double clip_worst = 1.0;
+    std::string clip_worst_rig, missed_on;
     const MotionBeats source_joints = detect_motion_beats(c.motion);
     for (const auto& [rig, target] : rigs) {
       INFO(c.name << " -> " << rig);
@@ -556,6 +560,9 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
       }
       CHECK_NOFAIL(share >= 0.9);
       cross_ok += share >= 0.9 ? 1 : 0;
+      misses += share < 0.9 ? 1 : 0;
+      if (share < 0.9) missed_on += (missed_on.empty() ? "" : ", ") + rig + " " + std::to_string(share).substr(0, 4);
+      if (share < clip_worst) clip_worst = share, clip_worst_rig = rig;
       joints_ok += joint_share >= 0.9 ? 1 : 0;
       ++cross_total;
       if (cross_shares.empty() || share < *std::min_element(cross_shares.begin(), cross_shares.end()))
@@ -563,6 +570,9 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
       cross_shares.push_back(share);
       joint_shares.push_back(joint_share);
     }
+    if (misses > 0)
+      per_clip << "\n  " << c.name << " (" << c.rig << "): " << source.beat_frames.size() << " beats, " << misses
+               << " of 7 rigs < 0.9, worst " << clip_worst << " (" << clip_worst_rig << "); " << missed_on;
   }
   REQUIRE(cross_total == 210);
   std::sort(cross_shares.begin(), cross_shares.end());
@@ -574,5 +584,5 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
   WARN("beats within +-1 frame: own rig worst " << worst_self << "; other rigs, role points: " << cross_ok << " of "
        << cross_total << " retargets >= 0.9, median share " << cross_shares[cross_shares.size() / 2] << ", worst "
        << cross_shares.front() << " (" << worst_at << "); joint points: " << joints_ok << " of " << cross_total
-       << ", median " << joint_shares[joint_shares.size() / 2]);
+       << ", median " << joint_shares[joint_shares.size() / 2] << "; role points, per source clip:" << per_clip.str());
 }

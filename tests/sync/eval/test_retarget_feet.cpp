@@ -50,6 +50,7 @@ TEST_CASE("retargeted clips skate no more than their source + 10 %", "[sync][ret
   std::string worst_at;
   int measured = 0, within = 0;
   std::vector<double> ratios;
+  std::map<std::string, int> failed_by;  // "onto RIG" / "from RIG" -> retargets over source + 10 %
   for (const auto& [name, clip] : clips) {
     const double source = skate(clip);
     if (!(source > 0.0)) continue;  // no ground contact found
@@ -67,11 +68,20 @@ TEST_CASE("retargeted clips skate no more than their source + 10 %", "[sync][ret
       CHECK_NOFAIL(out <= 1.1 * source);
       ++measured;
       within += out <= 1.1 * source ? 1 : 0;
+      if (out > 1.1 * source) {
+        ++failed_by["onto " + rig];
+        ++failed_by["from " + rig_of(clip)];
+      }
       ratios.push_back(out / source);
       if (out / source > worst_ratio) worst_ratio = out / source, worst_at = name + " -> " + rig;
     }
   }
   std::sort(ratios.begin(), ratios.end());
   WARN(measured << " retargets onto other rigs: " << within << " within source + 10 %, median ratio "
-                << (ratios.empty() ? 0.0 : ratios[ratios.size() / 2]) << ", worst " << worst_ratio << " (" << worst_at << ")");
+                << (ratios.empty() ? 0.0 : ratios[ratios.size() / 2]) << ", worst " << worst_ratio << " (" << worst_at << ")"
+                << [&] {
+                     std::string s = "; over source + 10 % by rig:";
+                     for (const auto& [k, v] : failed_by) s += " " + k + " " + std::to_string(v) + ";";
+                     return s;
+                   }());
 }
