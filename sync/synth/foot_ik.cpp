@@ -30,6 +30,63 @@ std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
   return legs;
 }
 
+// A foot's held runs and their goals. A run is a stretch of frames in which the foot is in contact in
+// every segment mixed there (down) or, in a blend, in the segment the frame plays (the larger weight)
+// but not in the other (carried[f] >= 0, that segment; carried_weight[f] its mix weight); it is split
+// where the carried segment changes from one to the other directly (two stances of two clips). Over each
+// run and the ease_frames after it the goal starts where the output has the ankle at the run's anchor
+// (its first frame of the largest strength: 1 when down, the carried segment's weight when carried) and
+// moves as natural_path's ankle moves; the weight is the run's contact_weights ramp. So a foot standing
+// in the outgoing clip stays where that clip has it while that clip dominates the mix and is given back
+// in the ease after, and a foot landing in the incoming clip is set down where that clip stands (the
+// anchor is the run's first frame played by the standing clip alone or with both clips standing). Where
+// runs overlap the later run's goal holds, with the larger weight.
+struct HeldRuns {
+  motion::FootGoals goals;
+  std::vector<motion::ContactInterval> runs;
+};
+HeldRuns held_runs(const std::vector<char>& down, const std::vector<int>& carried, const std::vector<double>& carried_weight,
+                   const motion::PointMatrix& natural_path, const motion::PointMatrix& output_path,
+                   const motion::LegChain& leg, int ease_frames) {
+  const int frames = static_cast<int>(down.size());
+  const int p = 3 * leg.ankle;
+  const auto strength = [&](int f) {
+    const std::size_t i = static_cast<std::size_t>(f);
+    return down[i] != 0 ? 1.0 : carried[i] >= 0 ? carried_weight[i] : 0.0;
+  };
+  HeldRuns out;
+  out.goals.leg = leg;
+  out.goals.weight.assign(static_cast<std::size_t>(frames), 0.0);
+  out.goals.ankle.assign(static_cast<std::size_t>(frames), Eigen::Vector3d::Zero());
+  for (int first = 0; first < frames;) {
+    if (!(strength(first) > 0.0)) {
+      ++first;
+      continue;
+    }
+    int last = first;
+    const auto switches = [&](int f) {
+      const int a = carried[static_cast<std::size_t>(f)], b = carried[static_cast<std::size_t>(f + 1)];
+      return a >= 0 && b >= 0 && a != b;
+    };
+    while (last + 1 < frames && strength(last + 1) > 0.0 && !switches(last)) ++last;
+    int anchor = first;
+    for (int f = first; f <= last; ++f)
+      if (strength(f) > strength(anchor)) anchor = f;
+    const motion::ContactInterval run{first, last};
+    const std::vector<double> ramp = motion::contact_weights({run}, frames, ease_frames);
+    const Eigen::Vector3d offset =
+        (output_path.block<1, 3>(anchor, p) - natural_path.block<1, 3>(anchor, p)).transpose();
+    for (int f = first; f <= std::min(last + ease_frames, frames - 1); ++f) {
+      const std::size_t i = static_cast<std::size_t>(f);
+      out.goals.ankle[i] = offset + natural_path.block<1, 3>(f, p).transpose();
+      out.goals.weight[i] = std::max(out.goals.weight[i], ramp[i]);
+    }
+    out.runs.push_back(run);
+    first = last + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database, const DancePlan& plan,
@@ -87,33 +144,78 @@ DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase&
   for (std::size_t k = 0; k < legs.size(); ++k) {
     const int p = 3 * legs[k].ankle;
     std::vector<char> down(static_cast<std::size_t>(frames), 0);
-    // The played material's ankle path: the output's at frame 0, then the mix's weighted displacement of
-    // the contributing segments' ankles (the output's own where a segment has no previous frame).
-    motion::PointMatrix natural = output_points;
+    // Per frame the mixed segments' own ankle displacements (zero where a segment has no previous frame:
+    // have_step false) and whether the foot stands in each.
+    struct Mixed {
+      double weight[2] = {1.0, 0.0};
+      bool stands[2] = {false, false};
+      Eigen::Vector3d step[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+      bool have_step = false;
+    };
+    std::vector<Mixed> mixed(static_cast<std::size_t>(frames));
     for (int f = 0; f < frames; ++f) {
       const FrameMix& m = mixes[static_cast<std::size_t>(f)];
       const std::size_t parts[2] = {m.a, m.b};
-      const double weights[2] = {m.a == m.b ? 1.0 : 1.0 - m.w, m.a == m.b ? 0.0 : m.w};
-      bool contact = true, have_step = f > 0;
-      Eigen::Vector3d step = Eigen::Vector3d::Zero();
+      Mixed& x = mixed[static_cast<std::size_t>(f)];
+      x.weight[0] = m.a == m.b ? 1.0 : 1.0 - m.w;
+      x.weight[1] = m.a == m.b ? 0.0 : m.w;
+      x.have_step = f > 0;
+      bool contact = true;
       for (int q = 0; q < 2; ++q) {
-        if (!(weights[q] > 0.0)) continue;
+        if (!(x.weight[q] > 0.0)) continue;
         const std::size_t s = parts[q];
-        contact = contact && in_contact(s, k, f);
+        x.stands[q] = in_contact(s, k, f);
+        contact = contact && x.stands[q];
         const int local = f - first_frame[s];
         if (local < 1 || local >= segment_points[s].rows()) {
-          have_step = false;
+          x.have_step = false;
           continue;
         }
-        step += weights[q] * (segment_points[s].block<1, 3>(local, p) - segment_points[s].block<1, 3>(local - 1, p)).transpose();
+        x.step[q] = (segment_points[s].block<1, 3>(local, p) - segment_points[s].block<1, 3>(local - 1, p)).transpose();
       }
       down[static_cast<std::size_t>(f)] = contact ? 1 : 0;
-      if (f == 0) continue;
-      if (!have_step) step = (output_points.block<1, 3>(f, p) - output_points.block<1, 3>(f - 1, p)).transpose();
+    }
+    // Blend frames where the foot stands in one of the two segments only and that segment is the one the
+    // frame plays (the larger weight; b from 0.5): carried by that segment (index, mix weight). A foot
+    // landing in the incoming segment is carried from ease frames earlier as long as it stands there, so
+    // its ramp in is over when that segment starts to dominate (as a foot standing in the outgoing one
+    // is given back over the ease after it stops dominating).
+    std::vector<int> carried(static_cast<std::size_t>(frames), -1);
+    std::vector<double> carried_weight(static_cast<std::size_t>(frames), 0.0);
+    const auto one_stands = [&](const Mixed& x) {
+      return x.weight[0] > 0.0 && x.weight[1] > 0.0 && x.stands[0] != x.stands[1];
+    };
+    for (int f = 0; f < frames; ++f) {
+      const Mixed& x = mixed[static_cast<std::size_t>(f)];
+      const int q = x.stands[0] ? 0 : 1;
+      if (!one_stands(x) || (q == 1) != (x.weight[1] >= 0.5)) continue;
+      const FrameMix& m = mixes[static_cast<std::size_t>(f)];
+      const int segment = static_cast<int>(q == 0 ? m.a : m.b);
+      carried[static_cast<std::size_t>(f)] = segment;
+      carried_weight[static_cast<std::size_t>(f)] = x.weight[q];
+      if (q != 1 || (f > 0 && carried[static_cast<std::size_t>(f - 1)] == segment)) continue;
+      for (int g = f - 1; g >= std::max(0, f - ease); --g) {
+        const Mixed& y = mixed[static_cast<std::size_t>(g)];
+        const FrameMix& n = mixes[static_cast<std::size_t>(g)];
+        if (!one_stands(y) || !y.stands[1] || static_cast<int>(n.b) != segment || carried[static_cast<std::size_t>(g)] >= 0) break;
+        carried[static_cast<std::size_t>(g)] = segment;
+        carried_weight[static_cast<std::size_t>(g)] = y.weight[1];
+      }
+    }
+    // The played material's ankle path: the output's at frame 0, then the mix's weighted displacement of
+    // the contributing segments' ankles (in a carried frame the carried segment's alone; the output's own
+    // where a segment has no previous frame).
+    motion::PointMatrix natural = output_points;
+    for (int f = 1; f < frames; ++f) {
+      const Mixed& x = mixed[static_cast<std::size_t>(f)];
+      Eigen::Vector3d step = x.weight[0] * x.step[0] + x.weight[1] * x.step[1];
+      if (carried[static_cast<std::size_t>(f)] >= 0) step = x.step[x.stands[0] ? 0 : 1];
+      if (!x.have_step) step = (output_points.block<1, 3>(f, p) - output_points.block<1, 3>(f - 1, p)).transpose();
       natural.block<1, 3>(f, p) = natural.block<1, 3>(f - 1, p) + step.transpose();
     }
     const motion::FootContacts foot{legs[k], motion::contact_intervals(down)};
-    motion::FootGoals goals = motion::contact_goals(foot, natural, output_points, ease);
+    HeldRuns held = held_runs(down, carried, carried_weight, natural, output_points, legs[k], ease);
+    motion::FootGoals& goals = held.goals;
     for (const motion::ContactInterval& c : foot.contacts) {
       std::vector<int> crossed;  // the transitions whose blend the run overlaps
       for (std::size_t j = 0; j < blend_frames.size(); ++j)
@@ -135,12 +237,15 @@ DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase&
         move.move = "none";
       } else if (move.speed_m_s <= options.foot_slide_max_m_s) {
         move.move = "slide";
-        // Constant speed over the run; then, through the ease, the goal stays on the output's ground path
-        // (only what differs along up is given back).
+        // Constant speed over the run; then, through the carried frames after it (the held run's rest) and
+        // the ease, the goal stays on the output's ground path (only what differs along up is given back).
+        int held_last = c.last_frame;
+        for (const motion::ContactInterval& r : held.runs)
+          if (r.first_frame <= c.last_frame && c.last_frame <= r.last_frame) held_last = r.last_frame;
         for (int f = c.first_frame; f <= c.last_frame; ++f)
           goals.ankle[static_cast<std::size_t>(f)] -=
               (static_cast<double>(f - c.first_frame) / (c.last_frame - c.first_frame)) * offset;
-        for (int f = c.last_frame + 1; f <= std::min(c.last_frame + ease, frames - 1); ++f)
+        for (int f = c.last_frame + 1; f <= std::min(held_last + ease, frames - 1); ++f)
           for (int axis = 0; axis < 3; ++axis)
             if (axis != up) goals.ankle[static_cast<std::size_t>(f)][axis] = output_points(f, p + axis);
       } else {

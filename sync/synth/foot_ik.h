@@ -8,6 +8,13 @@
 // per-frame displacement of the contributing segments' own (aligned, time-warped) ankles. So a foot
 // standing still in the material stands still in the dance, the material's own in-contact motion (a
 // heel roll, a pivot) is kept, and only the slide the mix and the junction alignment add is removed.
+// In a blend where the foot stands in one of the two clips only, it is carried by that clip while the
+// frame plays it (its weight is the larger): the goal moves by that segment's displacement alone,
+// continuing the run of contact it belongs to (anchored at the run's first frame in contact in every
+// mixed segment, else where the standing clip weighs most). A foot standing in the outgoing clip so
+// stays put until the incoming clip dominates and is given back over the ease after; one landing in
+// the incoming clip is carried from foot_ik_ease_s before that clip dominates (while it stands there),
+// so it is set down where that clip stands by then.
 // The goals are met by motion::pin_feet: two-bone IK of hip, knee and ankle (knee direction from the
 // animation, no hyper-extension, the ankle's world orientation kept), the weight eased in over the
 // run's first foot_ik_ease_s and out over the same time after it (motion::contact_weights), and the

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -296,6 +297,11 @@ struct SkatingCauses {
   double dance = 0.0;
   double dance_from_states = 0.0;          // the dance's ratio again, from the per-frame states counted here
   double ground_offset_cm = 0.0;           // output-time-weighted |clip's ground - the dance's|
+  // The excess of blends with the foot in contact in one clip only (region 0), by the clip that stands
+  // (the outgoing or the incoming one), and the junctions it lies in.
+  double one_clip_outgoing = 0.0, one_clip_incoming = 0.0;
+  int junctions = 0, junctions_with_one_clip_excess = 0;
+  double worst_junction_one_clip = 0.0;    // the largest share of region 0's excess one junction makes
 };
 
 motion::SkatingRatio lodge_on(const motion::Motion& m, const std::vector<motion::LegChain>& legs, motion::Axis up,
@@ -360,17 +366,21 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
   double excess[SkatingCauses::kRegions][SkatingCauses::kSources][2] = {};
   double deficit[2] = {}, dance_skating[2] = {}, dance_contact[2] = {};
   double played_contact[2] = {}, played_skating[2] = {}, moved_contact[2] = {}, moved_skating[2] = {};
+  double one_clip_outgoing[2] = {}, one_clip_incoming[2] = {};
+  std::map<std::size_t, std::array<double, 2>> by_junction;  // region 0's excess frames by incoming segment
   for (std::size_t i = 0; i < legs.size(); ++i) {
     int last_held = -1000000;
     for (int f = 0; f < grid.frames; ++f) {
       const FrameMix& m = mixes[static_cast<std::size_t>(f)];
       const double t = frames_to_seconds(f, dt);
       const bool blend = m.a != m.b && m.w > 0.0 && m.w < 1.0;
-      bool held = true;
+      bool held = true, outgoing_stands = false;
       for (const auto& [s, w] : {std::pair{m.a, m.a == m.b ? 1.0 : 1.0 - m.w}, std::pair{m.b, m.a == m.b ? 0.0 : m.w}}) {
         if (!(w > 0.0)) continue;
         const motion::Motion& clip = db.clips[static_cast<std::size_t>(r.plan.segments[s].clip)].motion;
-        held = held && sources.at(r.plan.segments[s].clip).held[i][static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t))];
+        const bool stands = sources.at(r.plan.segments[s].clip).held[i][static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t))];
+        if (s == m.a) outgoing_stands = stands;
+        held = held && stands;
       }
       if (held) last_held = f;
       const std::size_t s = m.a != m.b && m.w >= 0.5 ? m.b : m.a;
@@ -393,6 +403,10 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
       const int region = blend ? (held ? 1 : 0) : held ? 2 : f - last_held <= ease ? 3 : 4;
       const int source = ss == 0 ? 2 : src.toe_speed_m_s[i][sf] * rate > 0.3 ? 0 : 1;
       excess[region][source][i] += 1;
+      if (region == 0) {
+        (outgoing_stands ? one_clip_outgoing : one_clip_incoming)[i] += 1;
+        by_junction[m.b][i] += 1;
+      }
     }
   }
   const auto share = [&](const double* counts, const double* contacts) {
@@ -402,6 +416,13 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
   };
   for (int a = 0; a < SkatingCauses::kRegions; ++a)
     for (int b = 0; b < SkatingCauses::kSources; ++b) out.excess[a][b] = share(excess[a][b], dance_contact);
+  out.one_clip_outgoing = share(one_clip_outgoing, dance_contact);
+  out.one_clip_incoming = share(one_clip_incoming, dance_contact);
+  out.junctions = static_cast<int>(r.segments.size()) - 1;
+  out.junctions_with_one_clip_excess = static_cast<int>(by_junction.size());
+  const double one_clip = out.one_clip_outgoing + out.one_clip_incoming;
+  for (const auto& entry : by_junction)
+    if (one_clip > 0.0) out.worst_junction_one_clip = std::max(out.worst_junction_one_clip, share(entry.second.data(), dance_contact) / one_clip);
   out.deficit = share(deficit, dance_contact);
   out.dance_from_states = share(dance_skating, dance_contact);
   out.played = share(played_skating, played_contact);
@@ -438,7 +459,7 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
     int met = 0;
     table << (on_floor ? "\nGrounds: each motion's floor\n" : "Grounds: Lodge's first frame\n")
           << "| clips | song | target | played | played on the dance's ground | dance | excess | deficit | largest | "
-             "ground offset cm | met |\n";
+             "ground offset cm | one clip: outgoing / incoming stands | junctions with it (of all) | its worst junction | met |\n";
     for (const auto& [name, r] : dances) {
       const SkatingCauses c = skating_causes(r, on_floor);
       CHECK(c.dance_from_states == Approx(c.dance).margin(1e-12));
@@ -461,13 +482,17 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
       table << "| " << name << " | " << c.target << " | " << c.played << " | " << c.played_on_dance_ground << " | "
             << c.dance << " | " << excess << " | " << c.deficit << " | " << regions[la] << ", " << kinds[lb] << " ("
             << largest << ") | " << std::setprecision(1) << c.ground_offset_cm << std::setprecision(3) << " | "
-            << (ok ? "yes" : "no") << " |\n";
+            << c.one_clip_outgoing << " / " << c.one_clip_incoming << " | " << c.junctions_with_one_clip_excess << " ("
+            << c.junctions << ") | " << c.worst_junction_one_clip << " | " << (ok ? "yes" : "no") << " |\n";
+      total.one_clip_outgoing += c.one_clip_outgoing;
+      total.one_clip_incoming += c.one_clip_incoming;
     }
     const double n = static_cast<double>(dances.size());
     table << "means over " << dances.size() << " dances: target " << total.target / n << ", played " << total.played / n
           << ", played on the dance's ground " << total.played_on_dance_ground / n << ", dance " << total.dance / n
           << ", deficit " << total.deficit / n << ", ground offset " << total.ground_offset_cm / n
-          << " cm; criterion met " << met << "\n| region | warp-sped | slow | no source contact |\n";
+          << " cm; one clip in contact: outgoing stands " << total.one_clip_outgoing / n << ", incoming "
+          << total.one_clip_incoming / n << "; criterion met " << met << "\n| region | warp-sped | slow | no source contact |\n";
     for (int a = 0; a < SkatingCauses::kRegions; ++a) {
       table << "| " << regions[a];
       for (int b = 0; b < SkatingCauses::kSources; ++b) table << " | " << total.excess[a][b] / n;

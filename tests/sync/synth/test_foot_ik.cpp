@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <set>
 #include <string>
@@ -17,6 +18,7 @@
 #include "motion/synthetic_legs.h"
 #include "sync/io/plan_file.h"
 #include "sync/synth/dance.h"
+#include "sync/synth/render.h"
 #include "sync/synthetic.h"
 
 using namespace cadence;
@@ -309,4 +311,103 @@ TEST_CASE("a foot the two clips of a junction put at different places slides ove
     options.foot_slide_max_m_s = -0.1;
     CHECK_THROWS_WITH(synthesize_dance(select_usable_clips(inputs), music, options), Catch::Contains("foot_slide_max_m_s"));
   }
+}
+
+namespace {
+
+// stance_clip whose left leg swings sideways (hip abduction 0.3 +- 0.3 rad, period_s) all clip long:
+// never slow enough for a contact (only at the turns, for far less than a contact's minimum).
+ClipInput swinging_leg_clip(const std::string& name, double period, double duration, double phase, double period_s) {
+  ClipInput in = stance_clip(name, period, duration, phase, 0.0);
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), z = Eigen::Vector3d::UnitZ();
+  constexpr double kBend = 0.12;
+  for (int f = 0; f < in.motion.frame_count(); ++f) {
+    const double abduct = 0.3 - 0.3 * std::cos(2.0 * std::numbers::pi * f / kFps / period_s);
+    test::set_rotation(in.motion, f, kLeftHip, about(abduct, z) * about(-kBend, x));
+    test::set_rotation(in.motion, f, kLeftAnkle, about(-kBend, x) * about(-abduct, z));
+  }
+  return in;
+}
+
+}  // namespace
+
+TEST_CASE("with foot IK a foot standing in one clip of a blend only is held while that clip dominates",
+          "[sync][dance][foot_ik][carried]") {
+  // The left foot stands in a.bvh and swings sideways along the ground in b.bvh: in a blend between them
+  // the mix slides it; the IK holds it where the standing clip has it while that clip weighs more.
+  std::vector<ClipInput> inputs;
+  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
+  inputs.push_back(swinging_leg_clip("b.bvh", 0.52, 8.0, 0.2, 0.6));
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.plan.transition_weight = 0.0;  // junctions between the two, however different
+  options.plan.variety = 1.0;
+  options.max_junction_acceleration_ratio = 0.0;  // one plan with and without the IK
+  options.pin_feet = false;
+  options.foot_ik = false;
+  const DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = true;
+  const DanceResult with = synthesize_dance(select_usable_clips(inputs), music, options);
+  REQUIRE(clips_played(with).size() == 2);
+  REQUIRE(same_plan(with, without));
+  const std::vector<Eigen::Vector3d> free_path = left_ankle_on_ground(without.motion), held_path = left_ankle_on_ground(with.motion);
+  RenderGrid grid;
+  grid.dt = 1.0 / kFps;
+  grid.frames = with.motion.frame_count();
+  grid.ground = ground_frame(with.database.up);
+  grid.window.assign(with.segments.size() + 1, 0.0);
+  for (std::size_t k = 1; k < with.segments.size(); ++k) grid.window[k] = with.blend_windows_s[k - 1];
+  const std::vector<FrameMix> mixes = frame_mixes(with.segments, grid);
+  // Per junction between the two clips: the ankle's largest ground speed over the blend frames in which
+  // the standing clip weighs at least 3/4, without and with the IK.
+  std::map<std::size_t, std::pair<double, double>> speeds;
+  for (int f = 1; f < grid.frames; ++f) {
+    const FrameMix& m = mixes[static_cast<std::size_t>(f)];
+    const int outgoing = with.plan.segments[m.a].clip, incoming = with.plan.segments[m.b].clip;
+    if (m.a == m.b || outgoing == incoming || !(m.w > 0.0 && m.w < 1.0)) continue;
+    const bool outgoing_stands = with.database.clips[static_cast<std::size_t>(outgoing)].name == "a.bvh";
+    if ((outgoing_stands ? 1.0 - m.w : m.w) < 0.75) continue;
+    const std::size_t i = static_cast<std::size_t>(f);
+    std::pair<double, double>& s = speeds[m.b];
+    s.first = std::max(s.first, (free_path[i] - free_path[i - 1]).norm() * kFps);
+    s.second = std::max(s.second, (held_path[i] - held_path[i - 1]).norm() * kFps);
+  }
+  for (const auto& [junction, s] : speeds) {
+    INFO("junction " << junction << ": the ankle's ground speed up to " << s.first << " m/s without IK, " << s.second
+                     << " m/s with it");
+    CHECK(s.first > 0.05);
+    CHECK(s.second < 0.1 * s.first);
+  }
+  // Once each blend is over (and the ease after it), the foot is where the clip played there has it.
+  for (std::size_t k = 1; k < with.segments.size(); ++k) {
+    const int after = static_cast<int>(std::ceil((with.segments[k].start_s + with.blend_windows_s[k - 1] +
+                                                  options.foot_ik_ease_s) * kFps)) + 1;
+    if (after >= grid.frames) continue;
+    const std::size_t i = static_cast<std::size_t>(after);
+    const bool incoming_stands = with.database.clips[static_cast<std::size_t>(with.plan.segments[k].clip)].name == "a.bvh";
+    INFO("junction " << k << ": the foot " << (held_path[i] - free_path[i]).norm() << " m from the mix after the blend");
+    if (!incoming_stands) CHECK((held_path[i] - free_path[i]).norm() < 0.002);
+  }
+  const std::size_t blends = speeds.size();
+  CHECK(blends >= 2);
+  // The knee stays on its side (forward, +Z), never straightens, and bends at most 0.2 rad per frame (12
+  // rad/s) where the IK gives the foot back over the ease (without IK this knee does not bend at all).
+  const motion::PointMatrix p = motion::forward_kinematics(with.motion);
+  double previous = 0.0, largest_step = 0.0, straightest = 0.0, least_forward = 1.0;
+  for (int f = 0; f < with.motion.frame_count(); ++f) {
+    const Eigen::Vector3d hip = test::point_of(p, f, kLeftHip), knee = test::point_of(p, f, kLeftKnee),
+                          ankle = test::point_of(p, f, kLeftAnkle);
+    const double angle = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
+    const Eigen::Vector3d line = (ankle - hip).normalized();
+    least_forward = std::min(least_forward, ((knee - hip) - (knee - hip).dot(line) * line).z());
+    straightest = std::max(straightest, angle);
+    if (f > 0) largest_step = std::max(largest_step, std::abs(angle - previous));
+    previous = angle;
+  }
+  INFO("straightest knee " << straightest << " rad, largest change per frame " << largest_step
+                           << " rad, smallest forward offset " << least_forward << " m");
+  CHECK(straightest < std::numbers::pi - 0.02);
+  CHECK(largest_step < 0.2);
+  CHECK(least_forward > 0.0);
 }
