@@ -92,6 +92,38 @@ bool same_plan(const DanceResult& a, const DanceResult& b) {
   return true;
 }
 
+// The dance of `inputs` to `music` without and with the foot IK (options otherwise as given).
+std::pair<DanceResult, DanceResult> dance_without_and_with_ik(const std::vector<ClipInput>& inputs, const MusicBeats& music,
+                                                              DanceOptions options) {
+  options.foot_ik = false;
+  DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
+  options.foot_ik = true;
+  return {std::move(without), synthesize_dance(select_usable_clips(inputs), music, options)};
+}
+
+// The left knee over a motion: its straightest interior angle, its largest change per frame (rad) and
+// the smallest offset of the knee from the hip-ankle line along the character's forward (+Z: no clip
+// turns), m.
+struct KneeTrack {
+  double straightest = 0.0, largest_step = 0.0, least_forward = 1.0;
+};
+KneeTrack left_knee_track(const motion::Motion& m) {
+  const motion::PointMatrix p = motion::forward_kinematics(m);
+  KneeTrack out;
+  double previous = 0.0;
+  for (int f = 0; f < m.frame_count(); ++f) {
+    const Eigen::Vector3d hip = test::point_of(p, f, kLeftHip), knee = test::point_of(p, f, kLeftKnee),
+                          ankle = test::point_of(p, f, kLeftAnkle);
+    const double angle = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
+    const Eigen::Vector3d line = (ankle - hip).normalized();
+    out.least_forward = std::min(out.least_forward, ((knee - hip) - (knee - hip).dot(line) * line).z());
+    out.straightest = std::max(out.straightest, angle);
+    if (f > 0) out.largest_step = std::max(out.largest_step, std::abs(angle - previous));
+    previous = angle;
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("with foot IK a foot planted in every clip stays within 1 cm through the blends", "[sync][dance][foot_ik]") {
@@ -119,20 +151,8 @@ TEST_CASE("with foot IK a foot planted in every clip stays within 1 cm through t
   CHECK(left_ankle_travel(both.motion) < 0.01);
 
   SECTION("the knee bends continuously, forward, never past straight") {
-    const motion::PointMatrix p = motion::forward_kinematics(with.motion);
-    double previous = 0.0, largest_step = 0.0, straightest = 0.0, least_forward = 1.0;
-    for (int f = 0; f < with.motion.frame_count(); ++f) {
-      const Eigen::Vector3d hip = test::point_of(p, f, kLeftHip), knee = test::point_of(p, f, kLeftKnee),
-                            ankle = test::point_of(p, f, kLeftAnkle);
-      const double angle = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
-      // The knee's offset from the hip-ankle line, along the character's forward (+Z: no clip turns).
-      const Eigen::Vector3d line = (ankle - hip).normalized();
-      const Eigen::Vector3d offset = (knee - hip) - (knee - hip).dot(line) * line;
-      least_forward = std::min(least_forward, offset.z());
-      straightest = std::max(straightest, angle);
-      if (f > 0) largest_step = std::max(largest_step, std::abs(angle - previous));
-      previous = angle;
-    }
+    const KneeTrack knee = left_knee_track(with.motion);
+    const double straightest = knee.straightest, largest_step = knee.largest_step, least_forward = knee.least_forward;
     INFO("straightest knee " << straightest << " rad, largest change per frame " << largest_step
                              << " rad, smallest forward offset " << least_forward << " m");
     CHECK(straightest < std::numbers::pi - 0.02);
@@ -157,10 +177,7 @@ TEST_CASE("with foot IK a planted foot that the leg cannot reach lowers the root
   options.plan.seed = 1;
   options.plan.transition_weight = 0.0;  // junctions between the two stances, however different
   options.plan.variety = 1.0;
-  options.foot_ik = false;
-  const DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
-  options.foot_ik = true;
-  const DanceResult with = synthesize_dance(select_usable_clips(inputs), music, options);
+  const auto [without, with] = dance_without_and_with_ik(inputs, music, options);
   REQUIRE(clips_played(with).size() == 2);
   REQUIRE(same_plan(with, without));
   REQUIRE(with.database.clips[static_cast<std::size_t>(with.plan.segments.front().clip)].name == "b.bvh");
@@ -345,10 +362,7 @@ TEST_CASE("with foot IK a foot standing in one clip of a blend only is held whil
   options.plan.variety = 1.0;
   options.max_junction_acceleration_ratio = 0.0;  // one plan with and without the IK
   options.pin_feet = false;
-  options.foot_ik = false;
-  const DanceResult without = synthesize_dance(select_usable_clips(inputs), music, options);
-  options.foot_ik = true;
-  const DanceResult with = synthesize_dance(select_usable_clips(inputs), music, options);
+  const auto [without, with] = dance_without_and_with_ik(inputs, music, options);
   REQUIRE(clips_played(with).size() == 2);
   REQUIRE(same_plan(with, without));
   const std::vector<Eigen::Vector3d> free_path = left_ankle_on_ground(without.motion), held_path = left_ankle_on_ground(with.motion);
@@ -393,18 +407,8 @@ TEST_CASE("with foot IK a foot standing in one clip of a blend only is held whil
   CHECK(blends >= 2);
   // The knee stays on its side (forward, +Z), never straightens, and bends at most 0.2 rad per frame (12
   // rad/s) where the IK gives the foot back over the ease (without IK this knee does not bend at all).
-  const motion::PointMatrix p = motion::forward_kinematics(with.motion);
-  double previous = 0.0, largest_step = 0.0, straightest = 0.0, least_forward = 1.0;
-  for (int f = 0; f < with.motion.frame_count(); ++f) {
-    const Eigen::Vector3d hip = test::point_of(p, f, kLeftHip), knee = test::point_of(p, f, kLeftKnee),
-                          ankle = test::point_of(p, f, kLeftAnkle);
-    const double angle = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
-    const Eigen::Vector3d line = (ankle - hip).normalized();
-    least_forward = std::min(least_forward, ((knee - hip) - (knee - hip).dot(line) * line).z());
-    straightest = std::max(straightest, angle);
-    if (f > 0) largest_step = std::max(largest_step, std::abs(angle - previous));
-    previous = angle;
-  }
+  const KneeTrack knee = left_knee_track(with.motion);
+  const double straightest = knee.straightest, largest_step = knee.largest_step, least_forward = knee.least_forward;
   INFO("straightest knee " << straightest << " rad, largest change per frame " << largest_step
                            << " rad, smallest forward offset " << least_forward << " m");
   CHECK(straightest < std::numbers::pi - 0.02);
