@@ -26,6 +26,7 @@
 #include "sync/preview/report.h"
 #include "sync/synth/dance.h"
 #include "sync/synth/render.h"
+#include "sync/synth/time_warp.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -500,4 +501,96 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
     }
   }
   WARN(table.str());
+}
+
+// Issue 17, item 3's alternative to sliding or releasing a foot that a junction's two clips put at
+// different places: moving the junction to where both feet agree. Measured, not built: for every
+// released or slid foot of the 16 benchmark dances, would moving its junction one music beat earlier or
+// later (the outgoing segment playing on along its own time map, or the incoming one starting along its
+// own, each clip's contacts as the foot IK detects them, a clip's pose held past its ends as the renderer
+// holds it) leave no frame of the blend window in which the foot stands in both clips (so no held run
+// crosses the junction and no move is needed)? Printed per dance (docs/feet.md).
+TEST_CASE("how often a one-beat shift of a junction would avoid a foot move", "[sync][dance][shared][foot_ik][junction_shift]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  const std::vector<fs::path> songs = shared_songs(shared);
+  REQUIRE(songs.size() >= 8);
+  std::ostringstream table;
+  table << "| clips | song | moves (released / slid) | both stand in the unshifted window | avoided 1 beat earlier | "
+           "later | either | a clip held past its end in both shifts |\n";
+  int all_moves = 0, all_avoided = 0, all_unshifted_both = 0;
+  for (const auto& [folder, suffix] : {std::pair{"bvh", "_poses.bvh"}, std::pair{"bvh-salsa", ".bvh"}}) {
+    test::TempDir dir;
+    const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
+    for (const fs::path& song : songs) {
+      const MusicBeats music = music_beats_of(audio::analyze_music(song));
+      const DanceResult r = synthesize_dance(load_clip_database(db.directory, db.index), music);
+      const ClipDatabase& cdb = r.database;
+      const std::vector<motion::LegChain> legs = motion::find_legs(cdb.skeleton);
+      REQUIRE(legs.size() == 2);
+      const double scale = motion::metres_per_unit(cdb.skeleton, legs);
+      std::map<int, std::vector<std::vector<char>>> masks;  // per used clip, per leg, per source frame
+      for (const PlanSegment& s : r.plan.segments) {
+        if (masks.count(s.clip) != 0) continue;
+        const motion::Motion& m = cdb.clips[static_cast<std::size_t>(s.clip)].motion;
+        const motion::ClipContacts c = motion::detect_contacts(motion::forward_kinematics(m), m.frame_time_s, legs, cdb.up, scale);
+        for (const motion::FootContacts& foot : c.feet) masks[s.clip].push_back(motion::contact_mask(foot, m.frame_count()));
+      }
+      // Whether the foot stands in both clips somewhere in the window, and whether a clip is held there.
+      struct Window {
+        bool both = false, held = false;
+      };
+      const auto both_stand = [&](std::size_t j, std::size_t leg, double from_s, double to_s) {
+        Window out;
+        for (double t = from_s; t <= to_s + 1e-9; t += r.motion.frame_time_s) {
+          bool both = true;
+          for (const std::size_t s : {j, j + 1}) {
+            const motion::Motion& m = cdb.clips[static_cast<std::size_t>(r.plan.segments[s].clip)].motion;
+            const double source_s = map_time(r.segments[s].map, t);
+            out.held = out.held || source_s < 0.0 || source_s > m.duration_s();
+            const int frame = source_frame_at(r.segments[s], m, t);
+            both = both && masks.at(r.plan.segments[s].clip)[leg][static_cast<std::size_t>(frame)] != 0;
+          }
+          out.both = out.both || both;
+        }
+        return out;
+      };
+      int moves = 0, released = 0, unshifted_both = 0, earlier = 0, later = 0, either = 0, held = 0;
+      for (const JunctionFootMove& move : r.foot_moves) {
+        if (move.move != "release" && move.move != "slide") continue;
+        ++moves;
+        released += move.move == "release" ? 1 : 0;
+        const std::size_t j = static_cast<std::size_t>(move.transition);
+        REQUIRE(j + 1 < r.segments.size());
+        std::size_t leg = 0;
+        while (leg < legs.size() && legs[leg].name != move.foot) ++leg;
+        REQUIRE(leg < legs.size());
+        const double start_s = r.segments[j + 1].start_s, window_s = r.blend_windows_s[j];
+        // The music beat period at the junction: to the next beat (the previous one at the last beat).
+        const std::vector<double>& beats = music.beat_times_s;
+        std::size_t b = static_cast<std::size_t>(std::lower_bound(beats.begin(), beats.end(), start_s - 1e-6) - beats.begin());
+        b = std::min(b, beats.size() - 2);
+        const double beat_s = beats[b + 1] - beats[b];
+        unshifted_both += both_stand(j, leg, start_s, start_s + window_s).both ? 1 : 0;
+        const Window e = both_stand(j, leg, start_s - beat_s, start_s - beat_s + window_s);
+        const Window l = both_stand(j, leg, start_s + beat_s, start_s + beat_s + window_s);
+        earlier += e.both ? 0 : 1;
+        later += l.both ? 0 : 1;
+        either += e.both && l.both ? 0 : 1;
+        held += e.held && l.held ? 1 : 0;
+      }
+      table << "| " << folder << " | " << song.stem().string() << " | " << moves << " (" << released << " / "
+            << moves - released << ") | " << unshifted_both << " | " << earlier << " | " << later << " | " << either
+            << " | " << held << " |\n";
+      CHECK(either <= moves);
+      all_moves += moves;
+      all_avoided += either;
+      all_unshifted_both += unshifted_both;
+    }
+  }
+  table << "over the 16 dances: " << all_moves << " moves, the foot standing in both clips in the unshifted blend window in "
+        << all_unshifted_both << ", avoided by a one-beat shift either way in " << all_avoided << "\n";
+  WARN(table.str());
+  // The moves exist because a held run crosses the blend: the foot stands in both clips there.
+  CHECK(all_moves > 0);
+  CHECK(all_unshifted_both * 10 >= all_moves * 9);
 }
