@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -25,6 +26,7 @@
 #include "sync/preview/report.h"
 #include "sync/synth/dance.h"
 #include "sync/synth/render.h"
+#include "sync/synth/time_warp.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -294,6 +296,11 @@ struct SkatingCauses {
   double dance = 0.0;
   double dance_from_states = 0.0;          // the dance's ratio again, from the per-frame states counted here
   double ground_offset_cm = 0.0;           // output-time-weighted |clip's ground - the dance's|
+  // The excess of blends with the foot in contact in one clip only (region 0), by the clip that stands
+  // (the outgoing or the incoming one), and the junctions it lies in.
+  double one_clip_outgoing = 0.0, one_clip_incoming = 0.0;
+  int junctions = 0, junctions_with_one_clip_excess = 0;
+  double worst_junction_one_clip = 0.0;    // the largest share of region 0's excess one junction makes
 };
 
 motion::SkatingRatio lodge_on(const motion::Motion& m, const std::vector<motion::LegChain>& legs, motion::Axis up,
@@ -358,17 +365,21 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
   double excess[SkatingCauses::kRegions][SkatingCauses::kSources][2] = {};
   double deficit[2] = {}, dance_skating[2] = {}, dance_contact[2] = {};
   double played_contact[2] = {}, played_skating[2] = {}, moved_contact[2] = {}, moved_skating[2] = {};
+  double one_clip_outgoing[2] = {}, one_clip_incoming[2] = {};
+  std::map<std::size_t, std::array<double, 2>> by_junction;  // region 0's excess frames by incoming segment
   for (std::size_t i = 0; i < legs.size(); ++i) {
     int last_held = -1000000;
     for (int f = 0; f < grid.frames; ++f) {
       const FrameMix& m = mixes[static_cast<std::size_t>(f)];
       const double t = frames_to_seconds(f, dt);
       const bool blend = m.a != m.b && m.w > 0.0 && m.w < 1.0;
-      bool held = true;
+      bool held = true, outgoing_stands = false;
       for (const auto& [s, w] : {std::pair{m.a, m.a == m.b ? 1.0 : 1.0 - m.w}, std::pair{m.b, m.a == m.b ? 0.0 : m.w}}) {
         if (!(w > 0.0)) continue;
         const motion::Motion& clip = db.clips[static_cast<std::size_t>(r.plan.segments[s].clip)].motion;
-        held = held && sources.at(r.plan.segments[s].clip).held[i][static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t))];
+        const bool stands = sources.at(r.plan.segments[s].clip).held[i][static_cast<std::size_t>(source_frame_at(r.segments[s], clip, t))];
+        if (s == m.a) outgoing_stands = stands;
+        held = held && stands;
       }
       if (held) last_held = f;
       const std::size_t s = m.a != m.b && m.w >= 0.5 ? m.b : m.a;
@@ -391,6 +402,10 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
       const int region = blend ? (held ? 1 : 0) : held ? 2 : f - last_held <= ease ? 3 : 4;
       const int source = ss == 0 ? 2 : src.toe_speed_m_s[i][sf] * rate > 0.3 ? 0 : 1;
       excess[region][source][i] += 1;
+      if (region == 0) {
+        (outgoing_stands ? one_clip_outgoing : one_clip_incoming)[i] += 1;
+        by_junction[m.b][i] += 1;
+      }
     }
   }
   const auto share = [&](const double* counts, const double* contacts) {
@@ -400,6 +415,13 @@ SkatingCauses skating_causes(const DanceResult& r, bool on_floor) {
   };
   for (int a = 0; a < SkatingCauses::kRegions; ++a)
     for (int b = 0; b < SkatingCauses::kSources; ++b) out.excess[a][b] = share(excess[a][b], dance_contact);
+  out.one_clip_outgoing = share(one_clip_outgoing, dance_contact);
+  out.one_clip_incoming = share(one_clip_incoming, dance_contact);
+  out.junctions = static_cast<int>(r.segments.size()) - 1;
+  out.junctions_with_one_clip_excess = static_cast<int>(by_junction.size());
+  const double one_clip = out.one_clip_outgoing + out.one_clip_incoming;
+  for (const auto& entry : by_junction)
+    if (one_clip > 0.0) out.worst_junction_one_clip = std::max(out.worst_junction_one_clip, share(entry.second.data(), dance_contact) / one_clip);
   out.deficit = share(deficit, dance_contact);
   out.dance_from_states = share(dance_skating, dance_contact);
   out.played = share(played_skating, played_contact);
@@ -436,7 +458,7 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
     int met = 0;
     table << (on_floor ? "\nGrounds: each motion's floor\n" : "Grounds: Lodge's first frame\n")
           << "| clips | song | target | played | played on the dance's ground | dance | excess | deficit | largest | "
-             "ground offset cm | met |\n";
+             "ground offset cm | one clip: outgoing / incoming stands | junctions with it (of all) | its worst junction | met |\n";
     for (const auto& [name, r] : dances) {
       const SkatingCauses c = skating_causes(r, on_floor);
       CHECK(c.dance_from_states == Approx(c.dance).margin(1e-12));
@@ -459,13 +481,17 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
       table << "| " << name << " | " << c.target << " | " << c.played << " | " << c.played_on_dance_ground << " | "
             << c.dance << " | " << excess << " | " << c.deficit << " | " << regions[la] << ", " << kinds[lb] << " ("
             << largest << ") | " << std::setprecision(1) << c.ground_offset_cm << std::setprecision(3) << " | "
-            << (ok ? "yes" : "no") << " |\n";
+            << c.one_clip_outgoing << " / " << c.one_clip_incoming << " | " << c.junctions_with_one_clip_excess << " ("
+            << c.junctions << ") | " << c.worst_junction_one_clip << " | " << (ok ? "yes" : "no") << " |\n";
+      total.one_clip_outgoing += c.one_clip_outgoing;
+      total.one_clip_incoming += c.one_clip_incoming;
     }
     const double n = static_cast<double>(dances.size());
     table << "means over " << dances.size() << " dances: target " << total.target / n << ", played " << total.played / n
           << ", played on the dance's ground " << total.played_on_dance_ground / n << ", dance " << total.dance / n
           << ", deficit " << total.deficit / n << ", ground offset " << total.ground_offset_cm / n
-          << " cm; criterion met " << met << "\n| region | warp-sped | slow | no source contact |\n";
+          << " cm; one clip in contact: outgoing stands " << total.one_clip_outgoing / n << ", incoming "
+          << total.one_clip_incoming / n << "; criterion met " << met << "\n| region | warp-sped | slow | no source contact |\n";
     for (int a = 0; a < SkatingCauses::kRegions; ++a) {
       table << "| " << regions[a];
       for (int b = 0; b < SkatingCauses::kSources; ++b) table << " | " << total.excess[a][b] / n;
@@ -473,4 +499,96 @@ TEST_CASE("where the dances' excess skating frames come from", "[sync][dance][sh
     }
   }
   WARN(table.str());
+}
+
+// Issue 17, item 3's alternative to sliding or releasing a foot that a junction's two clips put at
+// different places: moving the junction to where both feet agree. Measured, not built: for every
+// released or slid foot of the 16 benchmark dances, would moving its junction one music beat earlier or
+// later (the outgoing segment playing on along its own time map, or the incoming one starting along its
+// own, each clip's contacts as the foot IK detects them, a clip's pose held past its ends as the renderer
+// holds it) leave no frame of the blend window in which the foot stands in both clips (so no held run
+// crosses the junction and no move is needed)? Printed per dance (docs/feet.md).
+TEST_CASE("how often a one-beat shift of a junction would avoid a foot move", "[sync][dance][shared][foot_ik][junction_shift]") {
+  CADENCE_REQUIRE_SHARED(shared);
+  const std::vector<fs::path> songs = shared_songs(shared);
+  REQUIRE(songs.size() >= 8);
+  std::ostringstream table;
+  table << "| clips | song | moves (released / slid) | both stand in the unshifted window | avoided 1 beat earlier | "
+           "later | either | a clip held past its end in both shifts |\n";
+  int all_moves = 0, all_avoided = 0, all_unshifted_both = 0;
+  for (const auto& [folder, suffix] : {std::pair{"bvh", "_poses.bvh"}, std::pair{"bvh-salsa", ".bvh"}}) {
+    test::TempDir dir;
+    const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
+    for (const fs::path& song : songs) {
+      const MusicBeats music = music_beats_of(audio::analyze_music(song));
+      const DanceResult r = synthesize_dance(load_clip_database(db.directory, db.index), music);
+      const ClipDatabase& cdb = r.database;
+      const std::vector<motion::LegChain> legs = motion::find_legs(cdb.skeleton);
+      REQUIRE(legs.size() == 2);
+      const double scale = motion::metres_per_unit(cdb.skeleton, legs);
+      std::map<int, std::vector<std::vector<char>>> masks;  // per used clip, per leg, per source frame
+      for (const PlanSegment& s : r.plan.segments) {
+        if (masks.count(s.clip) != 0) continue;
+        const motion::Motion& m = cdb.clips[static_cast<std::size_t>(s.clip)].motion;
+        const motion::ClipContacts c = motion::detect_contacts(motion::forward_kinematics(m), m.frame_time_s, legs, cdb.up, scale);
+        for (const motion::FootContacts& foot : c.feet) masks[s.clip].push_back(motion::contact_mask(foot, m.frame_count()));
+      }
+      // Whether the foot stands in both clips somewhere in the window, and whether a clip is held there.
+      struct Window {
+        bool both = false, held = false;
+      };
+      const auto both_stand = [&](std::size_t j, std::size_t leg, double from_s, double to_s) {
+        Window out;
+        for (double t = from_s; t <= to_s + 1e-9; t += r.motion.frame_time_s) {
+          bool both = true;
+          for (const std::size_t s : {j, j + 1}) {
+            const motion::Motion& m = cdb.clips[static_cast<std::size_t>(r.plan.segments[s].clip)].motion;
+            const double source_s = map_time(r.segments[s].map, t);
+            out.held = out.held || source_s < 0.0 || source_s > m.duration_s();
+            const int frame = source_frame_at(r.segments[s], m, t);
+            both = both && masks.at(r.plan.segments[s].clip)[leg][static_cast<std::size_t>(frame)] != 0;
+          }
+          out.both = out.both || both;
+        }
+        return out;
+      };
+      int moves = 0, released = 0, unshifted_both = 0, earlier = 0, later = 0, either = 0, held = 0;
+      for (const JunctionFootMove& move : r.foot_moves) {
+        if (move.move != "release" && move.move != "slide") continue;
+        ++moves;
+        released += move.move == "release" ? 1 : 0;
+        const std::size_t j = static_cast<std::size_t>(move.transition);
+        REQUIRE(j + 1 < r.segments.size());
+        std::size_t leg = 0;
+        while (leg < legs.size() && legs[leg].name != move.foot) ++leg;
+        REQUIRE(leg < legs.size());
+        const double start_s = r.segments[j + 1].start_s, window_s = r.blend_windows_s[j];
+        // The music beat period at the junction: to the next beat (the previous one at the last beat).
+        const std::vector<double>& beats = music.beat_times_s;
+        std::size_t b = static_cast<std::size_t>(std::lower_bound(beats.begin(), beats.end(), start_s - 1e-6) - beats.begin());
+        b = std::min(b, beats.size() - 2);
+        const double beat_s = beats[b + 1] - beats[b];
+        unshifted_both += both_stand(j, leg, start_s, start_s + window_s).both ? 1 : 0;
+        const Window e = both_stand(j, leg, start_s - beat_s, start_s - beat_s + window_s);
+        const Window l = both_stand(j, leg, start_s + beat_s, start_s + beat_s + window_s);
+        earlier += e.both ? 0 : 1;
+        later += l.both ? 0 : 1;
+        either += e.both && l.both ? 0 : 1;
+        held += e.held && l.held ? 1 : 0;
+      }
+      table << "| " << folder << " | " << song.stem().string() << " | " << moves << " (" << released << " / "
+            << moves - released << ") | " << unshifted_both << " | " << earlier << " | " << later << " | " << either
+            << " | " << held << " |\n";
+      CHECK(either <= moves);
+      all_moves += moves;
+      all_avoided += either;
+      all_unshifted_both += unshifted_both;
+    }
+  }
+  table << "over the 16 dances: " << all_moves << " moves, the foot standing in both clips in the unshifted blend window in "
+        << all_unshifted_both << ", avoided by a one-beat shift either way in " << all_avoided << "\n";
+  WARN(table.str());
+  // The moves exist because a held run crosses the blend: the foot stands in both clips there.
+  CHECK(all_moves > 0);
+  CHECK(all_unshifted_both * 10 >= all_moves * 9);
 }
