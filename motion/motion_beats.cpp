@@ -271,10 +271,13 @@ template <int K>
 }
 
 // The connected ST-PCA curves of PC1..k (columns), on reduced coordinates zt (ld x frames, r of the
-// ld rows used; see padded_length). Cloned for AVX2, picked at load time on CPUs that have it.
-__attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, const std::vector<double>& halves) {
+// ld rows used; see padded_length). kLd > 0: ld is the compile-time constant kLd (== zt.rows()), so the
+// kernels' loops over ld are unrolled completely; 0: ld from zt. The operations and their order do not
+// depend on kLd, so every instance gives the same bits.
+template <int kLd>
+[[gnu::always_inline]] inline MatrixXd stpca_curves_ld(const MatrixXd& zt, int r, int k, const std::vector<double>& halves) {
   const int n = static_cast<int>(zt.cols());
-  const int ld = static_cast<int>(zt.rows());
+  const int ld = kLd > 0 ? kLd : static_cast<int>(zt.rows());
   const double* frames = zt.data();
   MatrixXd curves(n, k);  // row 0 is zero; the frame loop writes every later row
   curves.row(0).setZero();
@@ -351,6 +354,22 @@ __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const Ma
     }
   }
   return curves;
+}
+
+// stpca_curves_ld with ld fixed for the common padded lengths (r up to 32: the shared clips have r =
+// 10-28), the general loop beyond. Cloned for AVX2, picked at load time on CPUs that have it.
+__attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, const std::vector<double>& halves) {
+  switch (zt.rows()) {
+    case 4: return stpca_curves_ld<4>(zt, r, k, halves);
+    case 8: return stpca_curves_ld<8>(zt, r, k, halves);
+    case 12: return stpca_curves_ld<12>(zt, r, k, halves);
+    case 16: return stpca_curves_ld<16>(zt, r, k, halves);
+    case 20: return stpca_curves_ld<20>(zt, r, k, halves);
+    case 24: return stpca_curves_ld<24>(zt, r, k, halves);
+    case 28: return stpca_curves_ld<28>(zt, r, k, halves);
+    case 32: return stpca_curves_ld<32>(zt, r, k, halves);
+    default: return stpca_curves_ld<0>(zt, r, k, halves);
+  }
 }
 
 // Rice's mean period of the mean-removed points z over frames [a, b]: T = 2 pi sigma_x / sigma_v,
