@@ -1,6 +1,7 @@
 // Motion beats by Short-Term PCA on synthetic point clips whose beat period is known by construction.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -96,6 +97,9 @@ TEST_CASE("motion beat options are validated with the field named", "[motion][be
   PointMatrix bad = p;
   bad(3, 4) = std::nan("");
   REQUIRE_THROWS_WITH(detect_motion_beats_from_points(bad, 1.0 / 120, {}), Catch::Contains("NaN"));
+  bad = p;
+  bad(p.rows() - 1, p.cols() - 1) = -std::numeric_limits<double>::infinity();
+  REQUIRE_THROWS_WITH(detect_motion_beats_from_points(bad, 1.0 / 120, {}), Catch::Contains("Inf"));
 }
 
 TEST_CASE("a still clip and a too short clip have no beats", "[motion][beats]") {
