@@ -356,8 +356,8 @@ template <int kLd>
   return curves;
 }
 
-// stpca_curves_ld with ld fixed for the common padded lengths (r up to 32: the shared clips have r =
-// 10-28), the general loop beyond. Cloned for AVX2, picked at load time on CPUs that have it.
+// stpca_curves_ld with ld fixed for the padded lengths up to 32 (the reduced bases of human rigs at
+// kKeptVariance), the general loop beyond. Cloned for AVX2, picked at load time on CPUs that have it.
 __attribute__((target_clones("avx2", "default"))) MatrixXd stpca_curves(const MatrixXd& zt, int r, int k, const std::vector<double>& halves) {
   switch (zt.rows()) {
     case 4: return stpca_curves_ld<4>(zt, r, k, halves);
