@@ -206,95 +206,126 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
     return junction_reference_p99(std::move(values));
   };
 
-  DanceResult best;
-  bool have_best = false;
-  auto finish = [&](DanceResult result) {
-    result.graph = std::move(graph);
-    result.database = std::move(database);
-    return result;
+  // One search: plan on `graph`, render, measure the junctions, and plan again without the offending
+  // jumps until the bound holds, max_replans is reached or no plan remains. `met` says whether the
+  // returned dance meets the bound.
+  auto search = [&](BeatGraph graph, const PlanOptions& plan_options, bool& met) {
+    DanceResult best;
+    bool have_best = false;
+    met = false;
+    auto finish = [&](DanceResult result) {
+      result.graph = std::move(graph);
+      return result;
+    };
+    for (int attempt = 0;; ++attempt) {
+      DanceResult result;
+      try {
+        result.plan = plan_dance(graph, music, plan_options);
+      } catch (const ParameterError&) {
+        throw;
+      } catch (const Error& e) {
+        if (!have_best) throw;
+        // The removed jumps were the last way through: keep the best plan found.
+        best.warnings.push_back("junction bound not met: no plan remains without the offending jumps of " +
+                                std::to_string(attempt) + " plans (" + e.what() + "); kept the best plan");
+        return finish(std::move(best));
+      }
+      result.segments = render_segments(database.clips, result.plan, music, plan_options);
+      result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
+      result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
+      for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
+      for (std::size_t i = 1; i < result.segments.size(); ++i)
+        result.junction_times_s.push_back(result.segments[i].start_s + 0.5 * result.blend_windows_s[i - 1]);
+      RenderedDance rendered = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
+      result.motion = std::move(rendered.motion);
+      result.foot_moves = std::move(rendered.foot_moves);
+      result.replans = attempt;
+
+      // The junction acceleration ratio (sync/eval/metrics.h), as the alignment check measures it on the
+      // written BVH.
+      std::vector<std::size_t> offending;
+      result.junction_window_s = 0.5 * result.blend_window_s;
+      result.source_p99_acceleration = source_p99(result.plan);
+      if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
+        const JunctionAcceleration j =
+            measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
+                                          result.junction_times_s, result.junction_window_s, result.source_p99_acceleration);
+        result.junction_acceleration_ratio = j.ratio_per_junction;
+        result.worst_junction_ratio = j.worst_ratio;
+        for (std::size_t k = 0; k < j.ratio_per_junction.size(); ++k)
+          if (options.max_junction_acceleration_ratio > 0.0 && j.ratio_per_junction[k] > options.max_junction_acceleration_ratio)
+            offending.push_back(k);
+      }
+      const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
+      if (offending.empty() || attempt >= options.max_replans) {
+        met = offending.empty();
+        if (!offending.empty()) {
+          if (!better) {
+            best.replans = attempt;
+            result = std::move(best);
+          }
+          std::ostringstream msg;
+          msg << std::fixed << std::setprecision(2) << "junction bound not met after " << attempt
+              << " re-plans: worst junction " << result.worst_junction_ratio << "x the source p99 acceleration (bound "
+              << options.max_junction_acceleration_ratio << "x)";
+          result.warnings.push_back(msg.str());
+        }
+        return finish(std::move(result));
+      }
+      // Take the offending jumps out of the graph and plan again, with every jump between the same two
+      // clips whose transition cost is the offending one's (within kSameJumpTolerance): the same pose and
+      // velocity mismatch makes the same junction, and regular (periodic) clips hold such a jump at nearly
+      // every beat pair, more than max_replans re-plans would take out one by one.
+      for (std::size_t k : offending) {
+        const PlanSegment& from = result.plan.segments[k];
+        const PlanSegment& to = result.plan.segments[k + 1];
+        const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
+        const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
+        double cost = std::numeric_limits<double>::infinity();
+        for (const BeatGraph::Jump& x : graph.jumps[static_cast<std::size_t>(s)])
+          if (x.target == t) cost = x.cost;
+        for (int u = graph.first_state[static_cast<std::size_t>(from.clip)]; u < graph.first_state[static_cast<std::size_t>(from.clip) + 1]; ++u) {
+          std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(u)];
+          jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
+                                     [&](const BeatGraph::Jump& x) {
+                                       return (u == s && x.target == t) ||
+                                              (graph.clip[static_cast<std::size_t>(x.target)] == to.clip &&
+                                               std::abs(x.cost - cost) <= kSameJumpTolerance * cost);
+                                     }),
+                      jumps.end());
+        }
+      }
+      if (better) {
+        best = std::move(result);
+        have_best = true;
+      }
+    }
   };
-  for (int attempt = 0;; ++attempt) {
-    DanceResult result;
+
+  // The junction bound is a hard limit and variety a preference: when no plan with the variety term
+  // meets the bound, the alignment-only search (variety 0, on the full graph again) is tried, and the
+  // dance that meets the bound, else the one with the lower worst junction, is kept.
+  bool met = false;
+  DanceResult result = search(graph, options.plan, met);
+  if (!met && options.plan.variety > 0.0) {
+    PlanOptions alignment_only = options.plan;
+    alignment_only.variety = 0.0;
+    bool alignment_met = false;
     try {
-      result.plan = plan_dance(graph, music, options.plan);
+      DanceResult alternative = search(std::move(graph), alignment_only, alignment_met);
+      if (alignment_met || alternative.worst_junction_ratio < result.worst_junction_ratio) {
+        alternative.warnings.insert(alternative.warnings.begin(),
+                                    "no plan with variety met the junction bound: planned for alignment only (variety 0)");
+        result = std::move(alternative);
+      }
     } catch (const ParameterError&) {
       throw;
-    } catch (const Error& e) {
-      if (!have_best) throw;
-      // The removed jumps were the last way through: keep the best plan found.
-      best.warnings.push_back("junction bound not met: no plan remains without the offending jumps of " +
-                              std::to_string(attempt) + " plans (" + e.what() + "); kept the best plan");
-      return finish(std::move(best));
-    }
-    result.segments = render_segments(database.clips, result.plan, music, options.plan);
-    result.blend_windows_s = junction_blend_windows_s(result.plan, result.segments, music, options);
-    result.blend_window_s = result.blend_windows_s.empty() ? options.blend_window_s : 0.0;
-    for (double w : result.blend_windows_s) result.blend_window_s = std::max(result.blend_window_s, w);
-    for (std::size_t i = 1; i < result.segments.size(); ++i)
-      result.junction_times_s.push_back(result.segments[i].start_s + 0.5 * result.blend_windows_s[i - 1]);
-    RenderedDance rendered = render_dance(database, result.plan, music, result.segments, result.blend_windows_s, options);
-    result.motion = std::move(rendered.motion);
-    result.foot_moves = std::move(rendered.foot_moves);
-    result.replans = attempt;
-
-    // The junction acceleration ratio (sync/eval/metrics.h), as the alignment check measures it on the
-    // written BVH.
-    std::vector<std::size_t> offending;
-    result.junction_window_s = 0.5 * result.blend_window_s;
-    result.source_p99_acceleration = source_p99(result.plan);
-    if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
-      const JunctionAcceleration j =
-          measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
-                                        result.junction_times_s, result.junction_window_s, result.source_p99_acceleration);
-      result.junction_acceleration_ratio = j.ratio_per_junction;
-      result.worst_junction_ratio = j.worst_ratio;
-      for (std::size_t k = 0; k < j.ratio_per_junction.size(); ++k)
-        if (options.max_junction_acceleration_ratio > 0.0 && j.ratio_per_junction[k] > options.max_junction_acceleration_ratio)
-          offending.push_back(k);
-    }
-    const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
-    if (offending.empty() || attempt >= options.max_replans) {
-      if (!offending.empty()) {
-        if (!better) {
-          best.replans = attempt;
-          result = std::move(best);
-        }
-        std::ostringstream msg;
-        msg << std::fixed << std::setprecision(2) << "junction bound not met after " << attempt
-            << " re-plans: worst junction " << result.worst_junction_ratio << "x the source p99 acceleration (bound "
-            << options.max_junction_acceleration_ratio << "x)";
-        result.warnings.push_back(msg.str());
-      }
-      return finish(std::move(result));
-    }
-    // Take the offending jumps out of the graph and plan again, with every jump between the same two
-    // clips whose transition cost is the offending one's (within kSameJumpTolerance): the same pose and
-    // velocity mismatch makes the same junction, and regular (periodic) clips hold such a jump at nearly
-    // every beat pair, more than max_replans re-plans would take out one by one.
-    for (std::size_t k : offending) {
-      const PlanSegment& from = result.plan.segments[k];
-      const PlanSegment& to = result.plan.segments[k + 1];
-      const int s = graph.first_state[static_cast<std::size_t>(from.clip)] + from.source_beats.back();
-      const int t = graph.first_state[static_cast<std::size_t>(to.clip)] + to.source_beats.front();
-      double cost = std::numeric_limits<double>::infinity();
-      for (const BeatGraph::Jump& x : graph.jumps[static_cast<std::size_t>(s)])
-        if (x.target == t) cost = x.cost;
-      for (int u = graph.first_state[static_cast<std::size_t>(from.clip)]; u < graph.first_state[static_cast<std::size_t>(from.clip) + 1]; ++u) {
-        std::vector<BeatGraph::Jump>& jumps = graph.jumps[static_cast<std::size_t>(u)];
-        jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
-                                   [&](const BeatGraph::Jump& x) {
-                                     return (u == s && x.target == t) ||
-                                            (graph.clip[static_cast<std::size_t>(x.target)] == to.clip &&
-                                             std::abs(x.cost - cost) <= kSameJumpTolerance * cost);
-                                   }),
-                    jumps.end());
-      }
-    }
-    if (better) {
-      best = std::move(result);
-      have_best = true;
+    } catch (const Error&) {
+      // No alignment-only plan either: the varied dance stands.
     }
   }
+  result.database = std::move(database);
+  return result;
 }
 
 std::vector<PlayedFrame> played_frames(const DanceResult& result) {

@@ -270,15 +270,26 @@ TEST_CASE("junctions above the acceleration bound are planned away", "[sync][dan
   REQUIRE(result.replans >= 1);
   REQUIRE(result.warnings.empty());
   REQUIRE(result.worst_junction_ratio <= bounded.max_junction_acceleration_ratio);
-  // A bound no plan can meet: the best plan found is kept, with a warning.
+  // A bound no plan can meet: the best plan found is kept, with a warning (alignment only: one search).
   DanceOptions impossible;
   impossible.max_junction_acceleration_ratio = 1e-6;
   impossible.max_replans = 3;
+  impossible.plan.variety = 0.0;
   const DanceResult kept = synthesize_dance(select_usable_clips(synthetic_inputs()), music, impossible);
   REQUIRE(kept.replans == 3);
   REQUIRE(kept.warnings.size() == 1);
   REQUIRE_THAT(kept.warnings.front(), Catch::Contains("junction bound not met after 3 re-plans"));
   REQUIRE(kept.motion.frame_count() == unchecked.motion.frame_count());
+  // With the variety term the alignment-only search is tried as well, and the dance with the lower worst
+  // junction of the two is kept: never worse than the alignment-only dance above.
+  DanceOptions impossible_varied = impossible;
+  impossible_varied.plan.variety = 1.0;
+  const DanceResult varied = synthesize_dance(select_usable_clips(synthetic_inputs()), music, impossible_varied);
+  REQUIRE(varied.worst_junction_ratio <= kept.worst_junction_ratio);
+  REQUIRE(std::any_of(varied.warnings.begin(), varied.warnings.end(), [](const std::string& w) {
+    return w.find("junction bound not met after 3 re-plans") != std::string::npos;
+  }));
+  REQUIRE(varied.motion.frame_count() == unchecked.motion.frame_count());
   // Removing jumps until no path is left: the best plan found is kept too.
   impossible.max_replans = 100000;
   impossible.plan.jump_candidates = 2;
