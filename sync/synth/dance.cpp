@@ -206,13 +206,19 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
     return junction_reference_p99(std::move(values));
   };
 
+  // A junction is offending when its ratio is above the bound (a bound of 0 is not checked).
+  auto offends = [&](double ratio) {
+    return options.max_junction_acceleration_ratio > 0.0 && ratio > options.max_junction_acceleration_ratio;
+  };
+  auto meets_bound = [&](const DanceResult& dance) {
+    return std::none_of(dance.junction_acceleration_ratio.begin(), dance.junction_acceleration_ratio.end(), offends);
+  };
+
   // One search: plan on `graph`, render, measure the junctions, and plan again without the offending
-  // jumps until the bound holds, max_replans is reached or no plan remains. `met` says whether the
-  // returned dance meets the bound.
-  auto search = [&](BeatGraph graph, const PlanOptions& plan_options, bool& met) {
+  // jumps until the bound holds, max_replans is reached or no plan remains.
+  auto search = [&](BeatGraph graph, const PlanOptions& plan_options) {
     DanceResult best;
     bool have_best = false;
-    met = false;
     auto finish = [&](DanceResult result) {
       result.graph = std::move(graph);
       return result;
@@ -253,12 +259,10 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
         result.junction_acceleration_ratio = j.ratio_per_junction;
         result.worst_junction_ratio = j.worst_ratio;
         for (std::size_t k = 0; k < j.ratio_per_junction.size(); ++k)
-          if (options.max_junction_acceleration_ratio > 0.0 && j.ratio_per_junction[k] > options.max_junction_acceleration_ratio)
-            offending.push_back(k);
+          if (offends(j.ratio_per_junction[k])) offending.push_back(k);
       }
       const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
       if (offending.empty() || attempt >= options.max_replans) {
-        met = offending.empty();
         if (!offending.empty()) {
           if (!better) {
             best.replans = attempt;
@@ -305,15 +309,13 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
   // The junction bound is a hard limit and variety a preference: when no plan with the variety term
   // meets the bound, the alignment-only search (variety 0, on the full graph again) is tried, and the
   // dance that meets the bound, else the one with the lower worst junction, is kept.
-  bool met = false;
-  DanceResult result = search(graph, options.plan, met);
-  if (!met && options.plan.variety > 0.0) {
+  DanceResult result = search(graph, options.plan);
+  if (!meets_bound(result) && options.plan.variety > 0.0) {
     PlanOptions alignment_only = options.plan;
     alignment_only.variety = 0.0;
-    bool alignment_met = false;
     try {
-      DanceResult alternative = search(std::move(graph), alignment_only, alignment_met);
-      if (alignment_met || alternative.worst_junction_ratio < result.worst_junction_ratio) {
+      DanceResult alternative = search(std::move(graph), alignment_only);
+      if (meets_bound(alternative) || alternative.worst_junction_ratio < result.worst_junction_ratio) {
         alternative.warnings.insert(alternative.warnings.begin(),
                                     "no plan with variety met the junction bound: planned for alignment only (variety 0)");
         result = std::move(alternative);
