@@ -1,6 +1,8 @@
 // Runs the CLI's option parsing on a std::vector<std::string>, as main() does on argv, without a process.
 #pragma once
 
+#include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,5 +23,17 @@ inline int parse_cli(CLI::App& app, std::vector<std::string> args) {
   }
   return -1;
 }
+
+// Captures what is written to `stream` (std::cout, std::cerr) while alive, into `buffer`; the stream's
+// own buffer is put back on destruction, also when the code under test throws.
+struct CaptureStream {
+  std::ostream& stream;
+  std::ostringstream buffer;
+  std::streambuf* old;
+  explicit CaptureStream(std::ostream& s) : stream(s), old(s.rdbuf(buffer.rdbuf())) {}
+  CaptureStream(const CaptureStream&) = delete;
+  CaptureStream& operator=(const CaptureStream&) = delete;
+  ~CaptureStream() { stream.rdbuf(old); }
+};
 
 }  // namespace cadence::test

@@ -96,13 +96,16 @@ TEST_CASE("cadence analyze --json on the bundled music: sections cover the song;
   AnalyzeCmdOptions options;
   setup_analyze(app, options);
   REQUIRE(test::parse_cli(app, {music.string(), "--json", (dir / "a.json").string()}) == -1);
-  std::ostringstream sink;
-  std::streambuf* old = std::cout.rdbuf(sink.rdbuf());
-  const int code = run_analyze(options);
-  std::cout.rdbuf(old);
+  int code = 0;
+  std::string printed;
+  {
+    test::CaptureStream out(std::cout);
+    code = run_analyze(options);
+    printed = out.buffer.str();
+  }
   REQUIRE(code == kExitOk);
   std::ifstream in(dir / "a.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   check_sections_json(j);
-  CHECK_THAT(sink.str(), Contains("sections: " + std::to_string(j["sections"].size()) + " (A at 0.00 s"));
+  CHECK_THAT(printed, Contains("sections: " + std::to_string(j["sections"].size()) + " (A at 0.00 s"));
 }

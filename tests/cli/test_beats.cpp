@@ -23,14 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CaptureStream {
-  std::ostream& stream;
-  std::ostringstream buffer;
-  std::streambuf* old;
-  explicit CaptureStream(std::ostream& s) : stream(s), old(s.rdbuf(buffer.rdbuf())) {}
-  ~CaptureStream() { stream.rdbuf(old); }
-};
-
 fs::path walk_clip() { return test::source_dir() / "examples" / "db" / "02_01.bvh"; }
 
 std::string read_text(const fs::path& path) {
@@ -68,7 +60,7 @@ TEST_CASE("beats writes JSON with the index keys and a curve CSV", "[cli][beats]
   o.json_path = (dir / "beats.json").string();
   o.curve_path = (dir / "curve.csv").string();
   {
-    CaptureStream out(std::cout);
+    test::CaptureStream out(std::cout);
     REQUIRE(cli::run_beats(o) == cli::kExitOk);
     CHECK_THAT(out.buffer.str(), Contains("tempo:") && Contains("BPM"));
   }
@@ -124,7 +116,7 @@ TEST_CASE("annotate writes the index, reports failures with exit 1, re-uses on t
   o.output = (dir / "index.json").string();
   o.jobs = 2;
   {
-    CaptureStream out(std::cout), err(std::cerr);
+    test::CaptureStream out(std::cout), err(std::cerr);
     CHECK(cli::run_annotate(o) == cli::kExitBadInput);
     CHECK_THAT(err.buffer.str(), Contains("error:") && Contains("broken.bvh"));
     CHECK_THAT(out.buffer.str(), Contains("annotated 2, re-used 0, failed 1 of 3"));
@@ -135,12 +127,12 @@ TEST_CASE("annotate writes the index, reports failures with exit 1, re-uses on t
   CHECK(index.find("walks/02_01.bvh") != nullptr);
   CHECK_THAT(index.find("broken.bvh")->error, Contains("broken.bvh"));
   {
-    CaptureStream out(std::cout), err(std::cerr);
+    test::CaptureStream out(std::cout), err(std::cerr);
     CHECK(cli::run_annotate(o) == cli::kExitBadInput);
     CHECK_THAT(out.buffer.str(), Contains("annotated 0, re-used 2, failed 1 of 3"));
   }
   fs::remove(dir / "db" / "broken.bvh");
-  CaptureStream out(std::cout);
+  test::CaptureStream out(std::cout);
   CHECK(cli::run_annotate(o) == cli::kExitOk);
   CHECK_THAT(out.buffer.str(), Contains("re-used 2, failed 0 of 2"));
 }

@@ -39,10 +39,13 @@ TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of 
   REQUIRE(test::parse_cli(app, {(dir / "abab.wav").string(), "--db", db.string(), "--index", (dir / "index.json").string(),
                                 "--skeleton", (db / "cmu_60_01.bvh").string(), "-o", (dir / "d.bvh").string(),
                                 "--repeat-sections"}) == -1);
-  std::ostringstream sink;
-  std::streambuf* old = std::cout.rdbuf(sink.rdbuf());
-  const int code = run_dance(options);
-  std::cout.rdbuf(old);
+  int code = 0;
+  std::string printed;
+  {
+    test::CaptureStream out(std::cout);
+    code = run_dance(options);
+    printed = out.buffer.str();
+  }
   REQUIRE(code == kExitOk);
   std::ifstream in(dir / "d.plan.json");
   const nlohmann::json plan = nlohmann::json::parse(in);
@@ -77,5 +80,5 @@ TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of 
     ++copies;
   }
   CHECK(copies >= 1);
-  CHECK_THAT(sink.str(), Catch::Contains(std::to_string(copies) + " danced as their first occurrence"));
+  CHECK_THAT(printed, Catch::Contains(std::to_string(copies) + " danced as their first occurrence"));
 }

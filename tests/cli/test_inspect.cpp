@@ -14,17 +14,6 @@
 using namespace cadence;
 using Catch::Contains;
 
-namespace {
-
-// Captures std::cout while alive.
-struct CaptureStdout {
-  std::ostringstream buffer;
-  std::streambuf* old = std::cout.rdbuf(buffer.rdbuf());
-  ~CaptureStdout() { std::cout.rdbuf(old); }
-};
-
-}  // namespace
-
 TEST_CASE("inspect parses FILE and --json", "[cli][inspect]") {
   CLI::App app;
   const cli::Command inspect = cli::add_inspect(app);
@@ -83,7 +72,7 @@ TEST_CASE("run_inspect prints the summary and reports bad files by exception", "
   options.file = test::fixture("two_joint.bvh").string();
   options.json = true;
   {
-    CaptureStdout capture;
+    test::CaptureStream capture(std::cout);
     CHECK(cli::run_inspect(options) == cli::kExitOk);
     const nlohmann::json j = nlohmann::json::parse(capture.buffer.str());
     CHECK(j["frame_count"] == 3);
