@@ -30,6 +30,14 @@ double chance_share(const std::vector<double>& music_beats_s, const std::vector<
   return sum / static_cast<double>(shifts.size());
 }
 
+std::vector<double> alignment_beats_s(const motion::MotionBeats& beats, double frame_time_s) {
+  if (beats.method != motion::BeatMethod::velocity) return motion::planning_beats(beats, frame_time_s);
+  std::vector<double> out;
+  out.reserve(beats.coarse_beat_frames.size());
+  for (int f : beats.coarse_beat_frames) out.push_back(frames_to_seconds(f, frame_time_s));
+  return out;
+}
+
 namespace {
 
 DetectorCheck detect_and_compare(const motion::Motion& output, const std::vector<double>& music,
@@ -39,10 +47,8 @@ DetectorCheck detect_and_compare(const motion::Motion& output, const std::vector
   const motion::MotionBeats beats = motion::detect_motion_beats(output, beat_options);
   DetectorCheck check;
   check.method = motion::beat_method_name(method);
-  if (method == motion::BeatMethod::velocity) {
-    for (int f : beats.coarse_beat_frames) check.motion_beats_s.push_back(frames_to_seconds(f, output.frame_time_s));
-  } else {
-    check.motion_beats_s = motion::planning_beats(beats, output.frame_time_s);
+  check.motion_beats_s = alignment_beats_s(beats, output.frame_time_s);
+  if (method != motion::BeatMethod::velocity) {
     check.grid_share = share_matched(music, beats.beat_times_s, options.tolerance_s);
     check.tempo_bpm = beats.tempo_bpm;
   }

@@ -72,6 +72,12 @@ struct AlignmentInputs {
   double band_min = 0.0, band_max = 0.0;
 };
 
+// The motion beats the check compares with the music beats, for a detection by either method (seconds
+// from frame 0, increasing): ST-PCA, motion::planning_beats (every extremum, the beats the planner
+// warps); velocity, every local minimum of the mean joint speed (coarse_beat_frames). The report measures
+// the same beats, so its figures and the dance's summary agree.
+std::vector<double> alignment_beats_s(const motion::MotionBeats& beats, double frame_time_s);
+
 // Every point acceleration of a clip at its interior frames (point_accelerations of its forward
 // kinematics), units/s^2: the check's source percentile is taken over these values of all sources.
 std::vector<double> source_accelerations(const motion::Motion& clip);

@@ -19,6 +19,7 @@
 #include "core/units.h"
 #include "motion/contacts.h"
 #include "motion/foot_skating.h"
+#include "sync/eval/alignment.h"
 #include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
@@ -651,11 +652,11 @@ ReportInput make_report_input(const motion::Motion& motion, const motion::Motion
   in.motion_curve.start_s = 0.0;
   in.motion_curve.step_s = motion.frame_time_s;
   in.motion_curve.values.assign(beats.curve.data(), beats.curve.data() + beats.curve.size());
-  in.motion_beats_s = beats.beat_times_s;
+  in.motion_beats_s = alignment_beats_s(beats, motion.frame_time_s);
   in.motion_tempo_bpm = beats.tempo_bpm;
   in.motion_beat_method = std::string(motion::beat_method_name(beats.method)) +
                           (beats.component > 0 ? " PC" + std::to_string(beats.component) : std::string());
-  if (velocity_beats) in.velocity_beats_s = velocity_beats->beat_times_s;
+  if (velocity_beats) in.velocity_beats_s = alignment_beats_s(*velocity_beats, motion.frame_time_s);
   if (music) {
     in.has_music = true;
     in.music_duration_s = music->duration_s;

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "motion/bvh.h"
+#include "sync/eval/alignment.h"
 #include "sync/preview/report.h"
 #include "sync/synthetic.h"
 #include "test_support.h"
@@ -323,4 +324,24 @@ TEST_CASE("the page draws the song's sections as labelled bands", "[sync][report
   // The timeline has a track that draws one band per section.
   CHECK_THAT(html, Contains("addTrack('sections', 'Sections'"));
   CHECK_THAT(html, Contains("section-band"));
+}
+
+TEST_CASE("the report measures the motion beats the dance's alignment check measures", "[sync][report]") {
+  // A grid that settled on every other extremum: the check (and so the dance's summary) compares every
+  // extremum with the music; the report must compare the same beats, or its share disagrees.
+  const motion::Motion m = test::swing_motion(test::stick_skeleton(), 0.5, 3.0, 60.0);
+  motion::MotionBeats beats;
+  beats.method = motion::BeatMethod::stpca;
+  beats.curve = Eigen::VectorXd::Zero(m.frame_count());
+  beats.coarse_beat_frames = {30, 60, 90, 120, 150};
+  beats.beat_times_s = {1.0, 2.0};
+  beats.component = 1;
+  motion::MotionBeats velocity;
+  velocity.method = motion::BeatMethod::velocity;
+  velocity.coarse_beat_frames = {15, 45, 75};
+  velocity.beat_times_s = {0.25};
+  const ReportInput in = make_report_input(m, beats, &velocity, nullptr);
+  CHECK(in.motion_beats_s == alignment_beats_s(beats, m.frame_time_s));
+  CHECK(in.motion_beats_s.size() == 5);
+  CHECK(in.velocity_beats_s == std::vector<double>{0.25, 0.75, 1.25});
 }
