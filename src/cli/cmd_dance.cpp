@@ -1,6 +1,7 @@
 #include "cli/cmd_dance.h"
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 #include <limits>
@@ -67,6 +68,19 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
 
 namespace {
 
+// Refuses, before the long work, an output that would replace a clip of the database: an existing
+// *.bvh file below the database directory is a clip (annotate reads every one of them).
+void refuse_database_clip(const fs::path& output, const fs::path& database) {
+  std::error_code ec;
+  if (!fs::is_regular_file(output, ec)) return;
+  std::string ext = output.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  if (ext != ".bvh") return;
+  const fs::path relative = fs::weakly_canonical(output, ec).lexically_relative(fs::weakly_canonical(database, ec));
+  if (!ec && !relative.empty() && *relative.begin() != "..")
+    throw IoError(output.string() + ": refusing to overwrite a clip of the database " + database.string());
+}
+
 // DIR/index.json, annotated again where clips are new or changed (motion/annotation.h re-uses the rest).
 motion::MotionIndex refresh_index(const fs::path& directory, const fs::path& index_path) {
   motion::MotionIndex previous;
@@ -106,6 +120,9 @@ int run_dance(const DanceCliOptions& options) {
   if (fs::path(output).lexically_normal() == plan_path.lexically_normal())
     throw ParameterError("dance: --plan and -o name the same file " + output.string());
   if (!fs::is_directory(database)) throw IoError(database.string() + ": not a directory");
+  for (const fs::path& written :
+       {output, plan_path, fs::path(options.report), fs::path(options.blend), fs::path(options.index)})
+    if (!written.empty()) refuse_database_clip(written, database);
   BlendSceneOptions scene;
   scene.blender = options.blender;
   scene.command = "dance";
@@ -126,7 +143,6 @@ int run_dance(const DanceCliOptions& options) {
   const fs::path index_path = options.index.empty() ? database / "index.json" : fs::path(options.index);
   refuse_same_file(index_path, music_path);
   const motion::MotionIndex index = refresh_index(database, index_path);
-  for (const motion::ClipAnnotation& clip : index.clips) refuse_same_file(output, database / clip.path);
   std::optional<motion::Motion> skeleton_source;
   if (!options.skeleton.empty()) skeleton_source = motion::read_bvh(options.skeleton);
   const motion::JointMap joint_map = options.joint_map.empty() ? motion::JointMap{} : motion::read_joint_map(options.joint_map);

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
@@ -81,4 +82,36 @@ TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of 
   }
   CHECK(copies >= 1);
   CHECK_THAT(printed, Catch::Contains(std::to_string(copies) + " danced as their first occurrence"));
+}
+
+TEST_CASE("cadence dance refuses, before any work, an output that is a clip of the database", "[cli][dance]") {
+  test::TempDir dir;
+  const fs::path db = dir / "db";
+  fs::create_directories(db / "sub");
+  const fs::path examples = test::source_dir() / "examples" / "db";
+  fs::copy_file(examples / "02_01.bvh", db / "a.bvh");
+  fs::copy_file(examples / "02_01.bvh", db / "sub" / "B.BVH");
+  const auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string clip = bytes(db / "a.bvh");
+  const std::string music = (test::source_dir() / "examples" / "music" / "dev_hiphop_90.wav").string();
+  const std::vector<std::vector<std::string>> cases = {
+      {music, "--db", db.string(), "-o", (db / "a.bvh").string()},
+      {music, "--db", db.string(), "-o", (dir / "d.bvh").string(), "--plan", (db / "sub" / "B.BVH").string()},
+      {music, "--db", db.string(), "-o", (dir / "d.bvh").string(), "--report", (db / "." / "a.bvh").string()},
+      {music, "--db", db.string(), "-o", (dir / "d.bvh").string(), "--index", (db / "a.bvh").string()}};
+  for (const std::vector<std::string>& args : cases) {
+    INFO(args[4] << " " << args.back());
+    CLI::App app;
+    DanceCliOptions options;
+    setup_dance(app, options);
+    REQUIRE(test::parse_cli(app, args) == -1);
+    CHECK_THROWS_WITH(run_dance(options), Catch::Contains("refusing to overwrite a clip of the database"));
+    CHECK(bytes(db / "a.bvh") == clip);
+    CHECK(bytes(db / "sub" / "B.BVH") == clip);
+    CHECK_FALSE(fs::exists(db / "index.json"));  // refused before annotating the database
+    CHECK_FALSE(fs::exists(dir / "d.bvh"));
+  }
 }
