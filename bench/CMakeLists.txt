@@ -2,10 +2,10 @@
 
 # Music analysis: the corpus scorer and the speed/memory benchmark.
 add_executable(score_beats score_beats.cpp)
-target_link_libraries(score_beats PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
+target_link_libraries(score_beats PRIVATE cadence::audio CLI11::CLI11 nlohmann_json::nlohmann_json cadence_warnings)
 # The bar patterns of the rhythm-pattern phase decision (audio/rhythm_patterns_data.h) from a corpus.
 add_executable(learn_rhythm_patterns learn_rhythm_patterns.cpp)
-target_link_libraries(learn_rhythm_patterns PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
+target_link_libraries(learn_rhythm_patterns PRIVATE cadence::audio CLI11::CLI11 nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(score_structure score_structure.cpp)
 target_link_libraries(score_structure PRIVATE cadence::audio nlohmann_json::nlohmann_json cadence_warnings)
 add_executable(bench_audio bench_audio.cpp)

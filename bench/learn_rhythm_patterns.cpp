@@ -15,7 +15,9 @@
 // kRhythmPhaseMargin on the same half the patterns are learned from.
 //
 //   learn_rhythm_patterns CORPUS_DIR [--split all|tune|test] [--clusters4 K] [--clusters3 K]
-//                         [--restarts N] [--prior-bars N] [--out FILE] [--loo]
+//                         [--restarts N] [--prior-bars N] [--out FILE] [--date YYYY-MM-DD] [--loo]
+// (learn_rhythm_patterns --help lists them.) The header is a function of the corpus, the options and the
+// stated date, so the same command with --date of the committed header reproduces it byte for byte.
 // Exit code 0 on success, 1 on bad input (an error naming the file), 2 on bad usage.
 #include <algorithm>
 #include <cmath>
@@ -31,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "audio/analyze.h"
@@ -259,30 +262,26 @@ void write_header(const fs::path& out, const std::vector<RhythmPattern>& pattern
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << "usage: learn_rhythm_patterns CORPUS_DIR [--split all|tune|test] [--clusters4 K] [--clusters3 K] "
-                 "[--out FILE] [--loo]\n";
-    return 2;
-  }
-  const fs::path dir = argv[1];
-  std::string split = "tune";
-  fs::path out;
+  fs::path dir, out;
+  std::string split = "tune", date;
   LearnOptions lo;
   bool loo = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string key = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (key == "--loo") loo = true;
-    else if (key == "--split" && has_value) split = argv[++i];
-    else if (key == "--out" && has_value) out = argv[++i];
-    else if (key == "--clusters4" && has_value) lo.clusters4 = std::stoi(argv[++i]);
-    else if (key == "--clusters3" && has_value) lo.clusters3 = std::stoi(argv[++i]);
-    else if (key == "--restarts" && has_value) lo.restarts = std::stoi(argv[++i]);
-    else if (key == "--prior-bars" && has_value) lo.prior_bars = std::stod(argv[++i]);
-    else {
-      std::cerr << "learn_rhythm_patterns: unknown or incomplete option " << key << "\n";
-      return 2;
-    }
+  CLI::App app{"Learns the bar patterns of the rhythm-pattern phase decision from annotated beats and bar starts."};
+  app.add_option("corpus", dir, "directory of NAME.{wav,flac} + NAME.beats (+ manifest.json)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--split", split, "which half: all, tune (even name hash), test (odd)")
+      ->capture_default_str()->check(CLI::IsMember({"all", "tune", "test"}));
+  app.add_option("--clusters4", lo.clusters4, "patterns of 4/4")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--clusters3", lo.clusters3, "patterns of 3/4")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--restarts", lo.restarts, "k-means restarts (fixed seeds)")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--prior-bars", lo.prior_bars, "pseudo-bars of the pooled variance")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--out", out, "write the generated header here (atomically)");
+  app.add_option("--date", date, "the date the header states, YYYY-MM-DD (default: today, UTC); "
+                                 "the header is otherwise a function of the corpus and the options");
+  app.add_flag("--loo", loo, "report the leave-one-file-out phase margins");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     nlohmann::json manifest;
@@ -307,9 +306,12 @@ int main(int argc, char** argv) {
     }
     if (!out.empty()) {
       const std::vector<RhythmPattern> patterns = learn_all(files, lo, "");
-      std::time_t now = std::time(nullptr);
-      char date[32];
-      std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
+      if (date.empty()) {
+        const std::time_t now = std::time(nullptr);
+        char today[32];
+        std::strftime(today, sizeof today, "%Y-%m-%d", std::gmtime(&now));
+        date = today;
+      }
       std::ostringstream prov;
       prov << "//   build/bench/learn_rhythm_patterns " << dir.string() << " --split " << split << " --clusters4 " << lo.clusters4
            << " --clusters3 " << lo.clusters3 << " --restarts " << lo.restarts << " --prior-bars " << lo.prior_bars << " --out audio/rhythm_patterns_data.h\n"

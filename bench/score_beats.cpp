@@ -18,7 +18,8 @@
 //   score_beats CORPUS_DIR [--split all|tune|test] [--other DIR --other-name NAME] [--tempo-hint BPM]
 //               [--prior-center BPM] [--prior-width OCTAVES] [--metrical-check on|off] [--rhythm-phase on|off]
 //               [--diff-frames N] [--max-filter-bands N] [--onset-smoothing S]   (to tune on a split)
-// Prints one row per file and the means; exit code 0 (it is a report, not a test).
+// (score_beats --help lists them.) Prints one row per file and the means; exit code 0 (it is a report, not
+// a test), 2 on bad usage.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -30,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "audio/analyze.h"
@@ -214,26 +216,33 @@ void print_summary(const Config& c, const Totals& t) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << "usage: score_beats CORPUS_DIR [--split all|tune|test] [--other DIR] [--other-name NAME] "
-                 "[--tempo-hint BPM]\n";
-    return 2;
-  }
   Config c;
-  c.dir = argv[1];
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string key = argv[i];
-    if (key == "--other") c.other = argv[i + 1];
-    else if (key == "--other-name") c.other_name = argv[i + 1];
-    else if (key == "--split") c.split = argv[i + 1];
-    else if (key == "--tempo-hint") c.options.beats.tempo.tempo_hint_bpm = std::stod(argv[i + 1]);
-    else if (key == "--prior-center") c.options.beats.tempo.prior_center_bpm = std::stod(argv[i + 1]);
-    else if (key == "--prior-width") c.options.beats.tempo.prior_width_octaves = std::stod(argv[i + 1]);
-    else if (key == "--metrical-check") c.options.beats.metrical_check = std::string(argv[i + 1]) == "on";
-    else if (key == "--rhythm-phase") c.options.beats.rhythm_phase = std::string(argv[i + 1]) == "on";
-    else if (key == "--diff-frames") c.options.onset.diff_frames = std::stoi(argv[i + 1]);
-    else if (key == "--max-filter-bands") c.options.onset.max_filter_bands = std::stoi(argv[i + 1]);
-    else if (key == "--onset-smoothing") c.options.beats.onset_smoothing_s = std::stod(argv[i + 1]);
+  CLI::App app{"Scores the beat tracker on an annotated corpus directory (mir_eval's beat metrics)."};
+  app.add_option("corpus", c.dir, "directory of NAME.{wav,flac} + NAME.beats (+ NAME.tempo, manifest.json)")
+      ->required()->check(CLI::ExistingDirectory);
+  app.add_option("--split", c.split, "which half: all, tune (even name hash), test (odd)")
+      ->capture_default_str()->check(CLI::IsMember({"all", "tune", "test"}));
+  app.add_option("--other", c.other, "directory of another tracker's NAME.txt beat times to score alongside")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--other-name", c.other_name, "column label of the other tracker")->capture_default_str();
+  cadence::audio::TempoOptions& tempo = c.options.beats.tempo;
+  app.add_option("--tempo-hint", tempo.tempo_hint_bpm, "tempo hint, BPM (0: none)")->capture_default_str();
+  app.add_option("--prior-center", tempo.prior_center_bpm, "centre of the tempo prior, BPM")->capture_default_str();
+  app.add_option("--prior-width", tempo.prior_width_octaves, "width of the tempo prior, octaves")->capture_default_str();
+  const auto on_off = [&app](const std::string& name, bool& flag, const std::string& what) {
+    app.add_option_function<std::string>(name, [&flag](const std::string& v) { flag = v == "on"; }, what + " (on|off, default on)")
+        ->check(CLI::IsMember({"on", "off"}));
+  };
+  on_off("--metrical-check", c.options.beats.metrical_check, "the metrical check");
+  on_off("--rhythm-phase", c.options.beats.rhythm_phase, "the rhythm-pattern phase decision");
+  app.add_option("--diff-frames", c.options.onset.diff_frames, "onset: frames between compared spectra")->capture_default_str();
+  app.add_option("--max-filter-bands", c.options.onset.max_filter_bands, "onset: SuperFlux maximum filter width, bands")
+      ->capture_default_str();
+  app.add_option("--onset-smoothing", c.options.beats.onset_smoothing_s, "beats: onset envelope smoothing, s")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (std::ifstream m(c.dir / "manifest.json"); m) c.manifest = nlohmann::json::parse(m, nullptr, false);
   std::printf("%-44s %7s %7s %6s %6s %6s %5s %5s %8s %5s %4s %6s", "file", "refBPM", "estBPM", "F", "CMLt", "AMLt",
