@@ -33,6 +33,13 @@ constexpr double kFilledMidpoints = 0.5;
 constexpr double kLevelPeriodicity = 0.25;
 constexpr double kLevelOnShare = 0.75;
 constexpr double kRelativeMidpoints = 0.35;
+// Metrical tie (beats.h): the level twice as fast ties with the tracked one when the quarter points of the
+// tracked beats (that level's midpoints) carry at least kTieSubdivision of the onset strength at the
+// tracked midpoints (the beats it would add), and at least kTieGridContrast times that at the eighth
+// points between them (the onsets form a grid rather than a spread). Chosen in the gaps of the values of
+// the tuning half of audio-dev2 (docs/music-analysis.md, "Metrical tie").
+constexpr double kTieSubdivision = 0.9;
+constexpr double kTieGridContrast = 2.0;
 // Onset start (beats.h): a beat moves back to the first frame of its onset's rise whose flux is at least
 // this fraction of the onset's peak, by at most kOnsetStartMaxS; chosen on the tuning half of audio-dev2.
 constexpr double kOnsetStartFraction = 0.5;
@@ -277,6 +284,52 @@ BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, 
   return best;
 }
 
+// Mean full-band onset strength of a level's beats, of its midpoints, of its quarter points (the stronger
+// of 1/4 and 3/4 of each beat interval: the midpoints of the level twice as fast) and of its eighth points
+// (the mean of 1/8, 3/8, 5/8, 7/8: between those), each the maximum within +-20 ms.
+struct Subdivision {
+  double on = 0.0, mid = 0.0, quarter = 0.0, eighth = 0.0;
+};
+
+Subdivision subdivision(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
+  Subdivision s;
+  const std::size_t n = beats_s.size();
+  if (n < 2) return s;
+  const double fps = envelope.frames_per_s;
+  const long reach = std::max(1L, std::lround(0.02 * fps));
+  const auto at = [&](std::size_t i, double fraction) {
+    return envelope_peak_near(envelope.values, fps, beats_s[i] + fraction * (beats_s[i + 1] - beats_s[i]), reach);
+  };
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    s.on += at(i, 0.0);
+    s.mid += at(i, 0.5);
+    s.quarter += std::max(at(i, 0.25), at(i, 0.75));
+    s.eighth += 0.25 * (at(i, 0.125) + at(i, 0.375) + at(i, 0.625) + at(i, 0.875));
+  }
+  const auto count = static_cast<double>(n - 1);
+  s.on /= count;
+  s.mid /= count;
+  s.quarter /= count;
+  s.eighth /= count;
+  return s;
+}
+
+// The metrical tie (see beats.h): when the level twice as fast has the same subdivision evidence as the
+// tracked one, the two are a real tie and the prior decides: the double is taken when it is nearer the
+// prior centre and its DP track is periodic.
+BeatTrack double_on_tie(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  const double bpm = track.tempo.tempo_bpm;
+  if (!(bpm > 0.0) || 2.0 * bpm > options.tempo.max_bpm) return track;
+  if (!(prior_distance(2.0 * bpm, options.tempo) < prior_distance(bpm, options.tempo))) return track;
+  const Subdivision s = subdivision(envelope, track.beat_times_s);
+  const bool subdivided = s.mid >= kEmptyMidpoints * s.on;
+  const bool flat = s.quarter >= kTieSubdivision * s.mid && s.quarter >= kTieGridContrast * s.eighth;
+  if (!(s.on > 0.0) || !subdivided || !flat) return track;
+  BeatTrack candidate = track_level(envelope, scaled(track.tempo, 2.0), options);
+  if (!(level_evidence(envelope, candidate.beat_times_s).periodicity >= kLevelPeriodicity)) return track;
+  return candidate;
+}
+
 // The metrical check (see beats.h): a tatum-level track is lifted one level, every other beat kept.
 BeatTrack lift_tatum(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
   if (!(0.5 * track.tempo.tempo_bpm >= options.tempo.min_bpm)) return track;
@@ -339,7 +392,8 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options)
   const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
   BeatTrack track = track_level(envelope, tempo, options);
   const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
-  if (options.metrical_check && !hinted) track = lift_tatum(envelope, relative_level(envelope, track, options), options);
+  if (options.metrical_check && !hinted)
+    track = double_on_tie(envelope, lift_tatum(envelope, relative_level(envelope, track, options), options), options);
   if (options.rhythm_phase) track = pattern_phase(envelope, track, options);
   if (options.onset_start) move_to_onset_starts(track, envelope);
   return track;

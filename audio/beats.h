@@ -29,6 +29,15 @@
 // twice that at 2): the level is then the beat of a triple meter (Klapuri et al.'s measure level).
 // Departure from Ellis 2007, who leaves the metrical level to the tempo prior alone.
 //
+// Metrical tie (after the metrical check): the level twice as fast is a real tie with the tracked one when
+// its midpoints (the quarter points of the tracked beats, the stronger of the two per beat) carry at least
+// 0.9 times the onset strength at the tracked midpoints and at least twice that at the eighth points
+// between them, and the tracked midpoints are not empty (>= 0.25 of the beats'). Then the prior breaks the
+// tie: the double is taken (the DP run again at twice the tempo curve) when it is nearer the prior centre
+// and periodic. The evidence is the hierarchy of onset strength at the beats, the midpoints and the
+// quarter points (Klapuri, Eronen & Astola 2006's tactus above the tatum); a 90 BPM track whose midpoints
+// and quarter points are equally filled is 180 BPM with 8th notes as much as 90 with 16ths.
+//
 // Rhythm-pattern phase (after the metrical level, before the onset start; audio/rhythm_pattern.h): the beats
 // are moved half a beat (to the midpoints between them) when the learned bar patterns of onsets in three
 // bands fit the shifted beats better, by a mean log-likelihood per beat of more than kRhythmPhaseMargin, than

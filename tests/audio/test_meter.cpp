@@ -129,3 +129,34 @@ TEST_CASE("a dotted accent pattern (3 + 3 + 2 eighths) at 120 BPM is tracked at 
   CHECK(track.tempo_bpm == Approx(120.0).epsilon(0.04));
   CHECK(f_measure(beats, track) > 0.9);
 }
+
+TEST_CASE("a real tie: a kick on every other beat of 180 BPM over even 8th-note hats is tracked at 180, not 90",
+          "[audio][beats][meter][tie]") {
+  // At 90 BPM the hats on the midpoints and those on the quarter points are equally strong and fall on a
+  // grid: the levels 90 and 180 show the same subdivision evidence, and the prior breaks the tie towards
+  // 180, the nearer to its centre (beats.h, "Metrical tie"). Without the tie rule this is tracked at 90.
+  const auto beats = cadence::test::beat_grid(0.3, 29.5, {180.0});
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
+  for (std::size_t i = 0; i < beats.size(); ++i) {
+    if (i % 2 == 0) add_kick(x, beats[i], 0.6);
+    cadence::test::add_click(x, kRate, beats[i], 0.05, 7000.0);
+    if (i + 1 < beats.size()) cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.05, 7000.0);
+  }
+  const auto track = track_beats(onset_strength(x, kRate));
+  CHECK(track.tempo_bpm == Approx(180.0).epsilon(0.04));
+  CHECK(f_measure(beats, track) > 0.95);
+}
+
+TEST_CASE("a 60 BPM ballad with onsets on the beats only is not doubled", "[audio][beats][meter][tie]") {
+  // Nothing sounds between the beats: no subdivision to compare, so no tie, although 120 BPM is nearer
+  // the prior centre.
+  const auto beats = cadence::test::beat_grid(0.3, 29.5, {60.0});
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
+  for (std::size_t i = 0; i < beats.size(); ++i) {
+    add_kick(x, beats[i], i % 4 == 0 ? 0.6 : 0.4);
+    cadence::test::add_click(x, kRate, beats[i], 0.2, 2000.0);
+  }
+  const auto track = track_beats(onset_strength(x, kRate));
+  CHECK(track.tempo_bpm == Approx(60.0).epsilon(0.04));
+  CHECK(f_measure(beats, track) > 0.95);
+}
