@@ -225,11 +225,16 @@ TempoEstimate scaled(const TempoEstimate& tempo, double ratio) {
   return out;
 }
 
-// What a tracked level looks like: mean onset strength at its beats and at the midpoints between them,
-// and its median periodicity (beat_periodicity at the beat period alone, before the [0, 1] mapping).
+// What a tracked level looks like: mean full-band onset strength (each the maximum within +-20 ms) at its
+// beats, at the midpoints between them, at their quarter points (the stronger of 1/4 and 3/4 of each beat
+// interval: the midpoints of the level twice as fast) and at their eighth points (the mean of 1/8, 3/8,
+// 5/8, 7/8: between those), and its median periodicity (beat_periodicity at the beat period alone, before
+// the [0, 1] mapping).
 struct LevelEvidence {
   double on = 0.0;
   double mid = 0.0;
+  double quarter = 0.0;
+  double eighth = 0.0;
   double periodicity = 0.0;
   double mid_ratio() const { return on > 0.0 ? mid / on : 0.0; }
 };
@@ -240,12 +245,20 @@ LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<do
   if (n < 4) return e;
   const double fps = envelope.frames_per_s;
   const long reach = std::max(1L, std::lround(0.02 * fps));
+  const auto at = [&](std::size_t i, double fraction) {
+    return envelope_peak_near(envelope.values, fps, beats_s[i] + fraction * (beats_s[i + 1] - beats_s[i]), reach);
+  };
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    e.on += envelope_peak_near(envelope.values, fps, beats_s[i], reach);
-    e.mid += envelope_peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+    e.on += at(i, 0.0);
+    e.mid += at(i, 0.5);
+    e.quarter += std::max(at(i, 0.25), at(i, 0.75));
+    e.eighth += 0.25 * (at(i, 0.125) + at(i, 0.375) + at(i, 0.625) + at(i, 0.875));
   }
-  e.on /= static_cast<double>(n - 1);
-  e.mid /= static_cast<double>(n - 1);
+  const auto intervals = static_cast<double>(n - 1);
+  e.on /= intervals;
+  e.mid /= intervals;
+  e.quarter /= intervals;
+  e.eighth /= intervals;
   e.periodicity = percentile(beat_acf(envelope.values, fps, beats_s, false), 50.0);
   return e;
 }
@@ -284,36 +297,6 @@ BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, 
   return best;
 }
 
-// Mean full-band onset strength of a level's beats, of its midpoints, of its quarter points (the stronger
-// of 1/4 and 3/4 of each beat interval: the midpoints of the level twice as fast) and of its eighth points
-// (the mean of 1/8, 3/8, 5/8, 7/8: between those), each the maximum within +-20 ms.
-struct Subdivision {
-  double on = 0.0, mid = 0.0, quarter = 0.0, eighth = 0.0;
-};
-
-Subdivision subdivision(const OnsetEnvelope& envelope, const std::vector<double>& beats_s) {
-  Subdivision s;
-  const std::size_t n = beats_s.size();
-  if (n < 2) return s;
-  const double fps = envelope.frames_per_s;
-  const long reach = std::max(1L, std::lround(0.02 * fps));
-  const auto at = [&](std::size_t i, double fraction) {
-    return envelope_peak_near(envelope.values, fps, beats_s[i] + fraction * (beats_s[i + 1] - beats_s[i]), reach);
-  };
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    s.on += at(i, 0.0);
-    s.mid += at(i, 0.5);
-    s.quarter += std::max(at(i, 0.25), at(i, 0.75));
-    s.eighth += 0.25 * (at(i, 0.125) + at(i, 0.375) + at(i, 0.625) + at(i, 0.875));
-  }
-  const auto count = static_cast<double>(n - 1);
-  s.on /= count;
-  s.mid /= count;
-  s.quarter /= count;
-  s.eighth /= count;
-  return s;
-}
-
 // The metrical tie (see beats.h): when the level twice as fast has the same subdivision evidence as the
 // tracked one, the two are a real tie and the prior decides: the double is taken when it is nearer the
 // prior centre and its DP track is periodic.
@@ -321,10 +304,10 @@ BeatTrack double_on_tie(const OnsetEnvelope& envelope, const BeatTrack& track, c
   const double bpm = track.tempo.tempo_bpm;
   if (!(bpm > 0.0) || 2.0 * bpm > options.tempo.max_bpm) return track;
   if (!(prior_distance(2.0 * bpm, options.tempo) < prior_distance(bpm, options.tempo))) return track;
-  const Subdivision s = subdivision(envelope, track.beat_times_s);
-  const bool subdivided = s.mid >= kEmptyMidpoints * s.on;
-  const bool flat = s.quarter >= kTieSubdivision * s.mid && s.quarter >= kTieGridContrast * s.eighth;
-  if (!(s.on > 0.0) || !subdivided || !flat) return track;
+  const LevelEvidence e = level_evidence(envelope, track.beat_times_s);
+  const bool subdivided = e.mid >= kEmptyMidpoints * e.on;
+  const bool flat = e.quarter >= kTieSubdivision * e.mid && e.quarter >= kTieGridContrast * e.eighth;
+  if (!(e.on > 0.0) || !subdivided || !flat) return track;
   BeatTrack candidate = track_level(envelope, scaled(track.tempo, 2.0), options);
   if (!(level_evidence(envelope, candidate.beat_times_s).periodicity >= kLevelPeriodicity)) return track;
   return candidate;

@@ -42,6 +42,13 @@ void add_snare(std::vector<float>& out, double t_s, double amp, std::mt19937& rn
     out[static_cast<std::size_t>(start + i)] += static_cast<float>(amp * std::exp(-static_cast<double>(i) / kRate / 0.04) * noise(rng));
 }
 
+// Clicks on beat i (on_amp at on_hz) and on the 8th note after it (off_amp at off_hz; none after the last beat).
+void add_eighth_clicks(std::vector<float>& out, const std::vector<double>& beats, std::size_t i, double on_amp, double on_hz,
+                       double off_amp, double off_hz) {
+  cadence::test::add_click(out, kRate, beats[i], on_amp, on_hz);
+  if (i + 1 < beats.size()) cadence::test::add_click(out, kRate, 0.5 * (beats[i] + beats[i + 1]), off_amp, off_hz);
+}
+
 double f_measure(const std::vector<double>& truth, const cadence::audio::BeatTrack& track) {
   return cadence::beat_f_measure(cadence::trim_beats(truth, 5.0), cadence::trim_beats(track.beat_times_s, 5.0), 0.070);
 }
@@ -98,8 +105,7 @@ TEST_CASE("half-time drums over a steady quarter-note pulse: the beat stays the 
   for (std::size_t i = 0; i < beats.size(); ++i) {
     if (i % 4 == 0) add_kick(x, beats[i], 0.6);       // kick on 1
     if (i % 4 == 2) add_snare(x, beats[i], 0.4, rng);  // snare on 3: the half-time backbeat
-    cadence::test::add_click(x, kRate, beats[i], 0.25, 5000.0);  // hats on every quarter note
-    if (i + 1 < beats.size()) cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.08, 7000.0);
+    add_eighth_clicks(x, beats, i, 0.25, 5000.0, 0.08, 7000.0);  // hats on every quarter note, softer between
   }
   const auto track = track_beats(onset_strength(x, kRate));
   CHECK(track.tempo_bpm == Approx(140.0).epsilon(0.04));
@@ -139,8 +145,7 @@ TEST_CASE("a real tie: a kick on every other beat of 180 BPM over even 8th-note 
   std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
   for (std::size_t i = 0; i < beats.size(); ++i) {
     if (i % 2 == 0) add_kick(x, beats[i], 0.6);
-    cadence::test::add_click(x, kRate, beats[i], 0.05, 7000.0);
-    if (i + 1 < beats.size()) cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.05, 7000.0);
+    add_eighth_clicks(x, beats, i, 0.05, 7000.0, 0.05, 7000.0);
   }
   const auto track = track_beats(onset_strength(x, kRate));
   CHECK(track.tempo_bpm == Approx(180.0).epsilon(0.04));
