@@ -53,6 +53,13 @@ double f_measure(const std::vector<double>& truth, const cadence::audio::BeatTra
   return cadence::beat_f_measure(cadence::trim_beats(truth, 5.0), cadence::trim_beats(track.beat_times_s, 5.0), 0.070);
 }
 
+// The track of x is at bpm (within 4 %) and on the beats (F > 0.95 after 5 s).
+void check_tracked_at(const std::vector<float>& x, const std::vector<double>& beats, double bpm) {
+  const auto track = track_beats(onset_strength(x, kRate));
+  CHECK(track.tempo_bpm == Approx(bpm).epsilon(0.04));
+  CHECK(f_measure(beats, track) > 0.95);
+}
+
 }  // namespace
 
 TEST_CASE("triple meter: a waltz at 150 BPM is tracked at 150 with 3 beats per bar", "[audio][beats][meter]") {
@@ -80,9 +87,7 @@ TEST_CASE("triple meter with a two-bar accent pattern: a waltz at 84 BPM is not 
     if (i % 3 == 0) add_kick(x, beats[i], 0.6);
     cadence::test::add_click(x, kRate, beats[i], i % 2 == 0 ? 0.4 : 0.05, 3000.0);
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(84.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 84.0);
 }
 
 TEST_CASE("accents on the off-beats do not move the beats: kick on the beat, loud hats between",
@@ -93,9 +98,7 @@ TEST_CASE("accents on the off-beats do not move the beats: kick on the beat, lou
     add_kick(x, beats[i], 0.6);
     cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.6, 6000.0);  // off-beat "skank"
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(124.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 124.0);
 }
 
 TEST_CASE("half-time drums over a steady quarter-note pulse: the beat stays the quarter note", "[audio][beats][meter]") {
@@ -107,9 +110,7 @@ TEST_CASE("half-time drums over a steady quarter-note pulse: the beat stays the 
     if (i % 4 == 2) add_snare(x, beats[i], 0.4, rng);  // snare on 3: the half-time backbeat
     add_eighth_clicks(x, beats, i, 0.25, 5000.0, 0.08, 7000.0);  // hats on every quarter note, softer between
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(140.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 140.0);
 }
 
 TEST_CASE("a tempo change 100 -> 130 BPM in a drum pattern is followed", "[audio][beats][meter]") {
@@ -147,9 +148,7 @@ TEST_CASE("a real tie: a kick on every other beat of 180 BPM over even 8th-note 
     if (i % 2 == 0) add_kick(x, beats[i], 0.6);
     add_eighth_clicks(x, beats, i, 0.05, 7000.0, 0.05, 7000.0);
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(180.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 180.0);
 }
 
 TEST_CASE("a 60 BPM ballad with onsets on the beats only is not doubled", "[audio][beats][meter][tie]") {
@@ -161,7 +160,5 @@ TEST_CASE("a 60 BPM ballad with onsets on the beats only is not doubled", "[audi
     add_kick(x, beats[i], i % 4 == 0 ? 0.6 : 0.4);
     cadence::test::add_click(x, kRate, beats[i], 0.2, 2000.0);
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(60.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 60.0);
 }
