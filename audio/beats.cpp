@@ -33,6 +33,13 @@ constexpr double kFilledMidpoints = 0.5;
 constexpr double kLevelPeriodicity = 0.25;
 constexpr double kLevelOnShare = 0.75;
 constexpr double kRelativeMidpoints = 0.35;
+// Metrical tie (beats.h): the level twice as fast ties with the tracked one when the quarter points of the
+// tracked beats (that level's midpoints) carry at least kTieSubdivision of the onset strength at the
+// tracked midpoints (the beats it would add), and at least kTieGridContrast times that at the eighth
+// points between them (the onsets form a grid rather than a spread). Chosen in the gaps of the values of
+// the tuning half of audio-dev2 (docs/music-analysis.md, "Metrical tie").
+constexpr double kTieSubdivision = 0.9;
+constexpr double kTieGridContrast = 2.0;
 // Onset start (beats.h): a beat moves back to the first frame of its onset's rise whose flux is at least
 // this fraction of the onset's peak, by at most kOnsetStartMaxS; chosen on the tuning half of audio-dev2.
 constexpr double kOnsetStartFraction = 0.5;
@@ -218,11 +225,16 @@ TempoEstimate scaled(const TempoEstimate& tempo, double ratio) {
   return out;
 }
 
-// What a tracked level looks like: mean onset strength at its beats and at the midpoints between them,
-// and its median periodicity (beat_periodicity at the beat period alone, before the [0, 1] mapping).
+// What a tracked level looks like: mean full-band onset strength (each the maximum within +-20 ms) at its
+// beats, at the midpoints between them, at their quarter points (the stronger of 1/4 and 3/4 of each beat
+// interval: the midpoints of the level twice as fast) and at their eighth points (the mean of 1/8, 3/8,
+// 5/8, 7/8: between those), and its median periodicity (beat_periodicity at the beat period alone, before
+// the [0, 1] mapping).
 struct LevelEvidence {
   double on = 0.0;
   double mid = 0.0;
+  double quarter = 0.0;
+  double eighth = 0.0;
   double periodicity = 0.0;
   double mid_ratio() const { return on > 0.0 ? mid / on : 0.0; }
 };
@@ -233,12 +245,20 @@ LevelEvidence level_evidence(const OnsetEnvelope& envelope, const std::vector<do
   if (n < 4) return e;
   const double fps = envelope.frames_per_s;
   const long reach = std::max(1L, std::lround(0.02 * fps));
+  const auto at = [&](std::size_t i, double fraction) {
+    return envelope_peak_near(envelope.values, fps, beats_s[i] + fraction * (beats_s[i + 1] - beats_s[i]), reach);
+  };
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    e.on += envelope_peak_near(envelope.values, fps, beats_s[i], reach);
-    e.mid += envelope_peak_near(envelope.values, fps, 0.5 * (beats_s[i] + beats_s[i + 1]), reach);
+    e.on += at(i, 0.0);
+    e.mid += at(i, 0.5);
+    e.quarter += std::max(at(i, 0.25), at(i, 0.75));
+    e.eighth += 0.25 * (at(i, 0.125) + at(i, 0.375) + at(i, 0.625) + at(i, 0.875));
   }
-  e.on /= static_cast<double>(n - 1);
-  e.mid /= static_cast<double>(n - 1);
+  const auto intervals = static_cast<double>(n - 1);
+  e.on /= intervals;
+  e.mid /= intervals;
+  e.quarter /= intervals;
+  e.eighth /= intervals;
   e.periodicity = percentile(beat_acf(envelope.values, fps, beats_s, false), 50.0);
   return e;
 }
@@ -275,6 +295,22 @@ BeatTrack relative_level(const OnsetEnvelope& envelope, const BeatTrack& track, 
     }
   }
   return best;
+}
+
+// The metrical tie (see beats.h): when the level twice as fast has the same subdivision evidence as the
+// tracked one, the two are a real tie and the prior decides: the double is taken when it is nearer the
+// prior centre and its DP track is periodic.
+BeatTrack double_on_tie(const OnsetEnvelope& envelope, const BeatTrack& track, const BeatOptions& options) {
+  const double bpm = track.tempo.tempo_bpm;
+  if (!(bpm > 0.0) || 2.0 * bpm > options.tempo.max_bpm) return track;
+  if (!(prior_distance(2.0 * bpm, options.tempo) < prior_distance(bpm, options.tempo))) return track;
+  const LevelEvidence e = level_evidence(envelope, track.beat_times_s);
+  const bool subdivided = e.mid >= kEmptyMidpoints * e.on;
+  const bool flat = e.quarter >= kTieSubdivision * e.mid && e.quarter >= kTieGridContrast * e.eighth;
+  if (!(e.on > 0.0) || !subdivided || !flat) return track;
+  BeatTrack candidate = track_level(envelope, scaled(track.tempo, 2.0), options);
+  if (!(level_evidence(envelope, candidate.beat_times_s).periodicity >= kLevelPeriodicity)) return track;
+  return candidate;
 }
 
 // The metrical check (see beats.h): a tatum-level track is lifted one level, every other beat kept.
@@ -339,7 +375,8 @@ BeatTrack track_beats(const OnsetEnvelope& envelope, const BeatOptions& options)
   const TempoEstimate tempo = estimate_tempo(envelope, options.tempo);
   BeatTrack track = track_level(envelope, tempo, options);
   const bool hinted = options.tempo.tempo_hint_bpm > 0.0;
-  if (options.metrical_check && !hinted) track = lift_tatum(envelope, relative_level(envelope, track, options), options);
+  if (options.metrical_check && !hinted)
+    track = double_on_tie(envelope, lift_tatum(envelope, relative_level(envelope, track, options), options), options);
   if (options.rhythm_phase) track = pattern_phase(envelope, track, options);
   if (options.onset_start) move_to_onset_starts(track, envelope);
   return track;

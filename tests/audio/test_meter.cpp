@@ -42,8 +42,22 @@ void add_snare(std::vector<float>& out, double t_s, double amp, std::mt19937& rn
     out[static_cast<std::size_t>(start + i)] += static_cast<float>(amp * std::exp(-static_cast<double>(i) / kRate / 0.04) * noise(rng));
 }
 
+// Clicks on beat i (on_amp at on_hz) and on the 8th note after it (off_amp at off_hz; none after the last beat).
+void add_eighth_clicks(std::vector<float>& out, const std::vector<double>& beats, std::size_t i, double on_amp, double on_hz,
+                       double off_amp, double off_hz) {
+  cadence::test::add_click(out, kRate, beats[i], on_amp, on_hz);
+  if (i + 1 < beats.size()) cadence::test::add_click(out, kRate, 0.5 * (beats[i] + beats[i + 1]), off_amp, off_hz);
+}
+
 double f_measure(const std::vector<double>& truth, const cadence::audio::BeatTrack& track) {
   return cadence::beat_f_measure(cadence::trim_beats(truth, 5.0), cadence::trim_beats(track.beat_times_s, 5.0), 0.070);
+}
+
+// The track of x is at bpm (within 4 %) and on the beats (F > 0.95 after 5 s).
+void check_tracked_at(const std::vector<float>& x, const std::vector<double>& beats, double bpm) {
+  const auto track = track_beats(onset_strength(x, kRate));
+  CHECK(track.tempo_bpm == Approx(bpm).epsilon(0.04));
+  CHECK(f_measure(beats, track) > 0.95);
 }
 
 }  // namespace
@@ -73,9 +87,7 @@ TEST_CASE("triple meter with a two-bar accent pattern: a waltz at 84 BPM is not 
     if (i % 3 == 0) add_kick(x, beats[i], 0.6);
     cadence::test::add_click(x, kRate, beats[i], i % 2 == 0 ? 0.4 : 0.05, 3000.0);
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(84.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 84.0);
 }
 
 TEST_CASE("accents on the off-beats do not move the beats: kick on the beat, loud hats between",
@@ -86,9 +98,7 @@ TEST_CASE("accents on the off-beats do not move the beats: kick on the beat, lou
     add_kick(x, beats[i], 0.6);
     cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.6, 6000.0);  // off-beat "skank"
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(124.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 124.0);
 }
 
 TEST_CASE("half-time drums over a steady quarter-note pulse: the beat stays the quarter note", "[audio][beats][meter]") {
@@ -98,12 +108,9 @@ TEST_CASE("half-time drums over a steady quarter-note pulse: the beat stays the 
   for (std::size_t i = 0; i < beats.size(); ++i) {
     if (i % 4 == 0) add_kick(x, beats[i], 0.6);       // kick on 1
     if (i % 4 == 2) add_snare(x, beats[i], 0.4, rng);  // snare on 3: the half-time backbeat
-    cadence::test::add_click(x, kRate, beats[i], 0.25, 5000.0);  // hats on every quarter note
-    if (i + 1 < beats.size()) cadence::test::add_click(x, kRate, 0.5 * (beats[i] + beats[i + 1]), 0.08, 7000.0);
+    add_eighth_clicks(x, beats, i, 0.25, 5000.0, 0.08, 7000.0);  // hats on every quarter note, softer between
   }
-  const auto track = track_beats(onset_strength(x, kRate));
-  CHECK(track.tempo_bpm == Approx(140.0).epsilon(0.04));
-  CHECK(f_measure(beats, track) > 0.95);
+  check_tracked_at(x, beats, 140.0);
 }
 
 TEST_CASE("a tempo change 100 -> 130 BPM in a drum pattern is followed", "[audio][beats][meter]") {
@@ -128,4 +135,30 @@ TEST_CASE("a dotted accent pattern (3 + 3 + 2 eighths) at 120 BPM is tracked at 
   const auto track = track_beats(onset_strength(x, kRate));
   CHECK(track.tempo_bpm == Approx(120.0).epsilon(0.04));
   CHECK(f_measure(beats, track) > 0.9);
+}
+
+TEST_CASE("a real tie: a kick on every other beat of 180 BPM over even 8th-note hats is tracked at 180, not 90",
+          "[audio][beats][meter][tie]") {
+  // At 90 BPM the hats on the midpoints and those on the quarter points are equally strong and fall on a
+  // grid: the levels 90 and 180 show the same subdivision evidence, and the prior breaks the tie towards
+  // 180, the nearer to its centre (beats.h, "Metrical tie"). Without the tie rule this is tracked at 90.
+  const auto beats = cadence::test::beat_grid(0.3, 29.5, {180.0});
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
+  for (std::size_t i = 0; i < beats.size(); ++i) {
+    if (i % 2 == 0) add_kick(x, beats[i], 0.6);
+    add_eighth_clicks(x, beats, i, 0.05, 7000.0, 0.05, 7000.0);
+  }
+  check_tracked_at(x, beats, 180.0);
+}
+
+TEST_CASE("a 60 BPM ballad with onsets on the beats only is not doubled", "[audio][beats][meter][tie]") {
+  // Nothing sounds between the beats: no subdivision to compare, so no tie, although 120 BPM is nearer
+  // the prior centre.
+  const auto beats = cadence::test::beat_grid(0.3, 29.5, {60.0});
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRate), 0.0f);
+  for (std::size_t i = 0; i < beats.size(); ++i) {
+    add_kick(x, beats[i], i % 4 == 0 ? 0.6 : 0.4);
+    cadence::test::add_click(x, kRate, beats[i], 0.2, 2000.0);
+  }
+  check_tracked_at(x, beats, 60.0);
 }
