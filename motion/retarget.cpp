@@ -151,6 +151,10 @@ constexpr double kPriorWeight = 0.05;
 // Bones shorter than this fraction of the rig's rest height have no direction of their own.
 constexpr double kMinBoneLength = 1e-4;
 
+// Frame-rule joints fitted to their bones (fit_branch_rotation) keep the primary bone within this angle
+// of the source's: the fit may tilt it only a little, well inside the 5 degrees the bones are held to.
+constexpr double kPrimarySlackRad = 3.0 * std::numbers::pi / 180.0;
+
 // ---- retargeting plan -----------------------------------------------------------------------------
 
 enum class Rule { carried, single, frame, kabsch };
@@ -170,6 +174,8 @@ struct Bone {
   Vec3 rest_output = Vec3::Zero();  // output rest direction (unit); = the bone in j's local frame
   Vec3 rest_source = Vec3::Zero();  // source rest direction (unit)
   Vec3 source_offset = Vec3::Zero();  // source_carried: the tip's rest offset from the source joint
+  bool source_rigid = true;         // no source joint lies between the source joint and the end
+  bool own_body = true;             // those between are role-less and at the source joint's place
 };
 
 struct JointPlan {
@@ -180,6 +186,7 @@ struct JointPlan {
   int primary = -1, left = -1, right = -1;  // bones of the frame rule
   Mat3 align = Mat3::Identity();            // A_j: output rest frame -> source rest frame
   Mat3 output_frame = Mat3::Identity();     // frame rule: frame_of(output primary, output lateral)^T
+  bool fitted = false;                      // frame rule: the source rotation fitted to all its bones
 };
 
 struct Plan {
@@ -310,6 +317,12 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
                               kMinBoneLength * src_height);
       if (b.output_tip < 0 || b.source_tip < 0) continue;  // no direction to match
       b.source_carried = b.source_tip != b.source_end;
+      for (int k = src.parents[static_cast<std::size_t>(b.source_end)]; k >= 0 && k != jp.source; k = src.parents[static_cast<std::size_t>(k)]) {
+        b.source_rigid = false;
+        const bool has_role = std::find(m.source_roles.joints.begin(), m.source_roles.joints.end(), k) != m.source_roles.joints.end();
+        const bool at_joint = (src_rest[static_cast<std::size_t>(k)] - src_rest[static_cast<std::size_t>(jp.source)]).norm() < kMinBoneLength * src_height;
+        if (has_role || !at_joint) b.own_body = false;
+      }
       const Vec3 to = out_rest[static_cast<std::size_t>(b.output_tip)] - out_rest[static_cast<std::size_t>(jp.output)];
       const Vec3 ts = src_rest[static_cast<std::size_t>(b.source_tip)] - src_rest[static_cast<std::size_t>(jp.source)];
       b.rest_output = to.normalized();
@@ -352,6 +365,8 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
                            : Vec3(rest[static_cast<std::size_t>(l.output_tip)] - rest[static_cast<std::size_t>(r.output_tip)]);
         };
         jp.output_frame = frame_of(p.rest_output, lateral(out_rest, false)).transpose();
+        jp.fitted = std::all_of(jp.bones.begin(), jp.bones.end(), [](const Bone& bone) { return bone.own_body; }) &&
+                    !std::all_of(jp.bones.begin(), jp.bones.end(), [](const Bone& bone) { return bone.source_rigid; });
         jp.align = frame_of(p.rest_source, lateral(src_rest, true)) * jp.output_frame;
       } else {
         jp.rule = Rule::kabsch;
@@ -382,6 +397,32 @@ Plan build_plan(const Motion& source, const Skeleton& output, Axis output_up, co
   return plan;
 }
 
+// The frame rule's source rotation where the source joint's body is not rigid: joints without a role at
+// the source joint's place belong to it (as zero-length joints do, see Bone), and cgspeed's LHipJoint /
+// RHipJoint, at the Hips' place, turn the thighs on their own, which a rig whose thighs hang from its
+// pelvis can follow only with the pelvis. The least-squares rotation (Kabsch) of the source's rest bone
+// directions onto their current ones (source rest world -> output world), turned back towards the
+// primary bone's source direction where it leaves it by more than kPrimarySlackRad. Used only when every
+// joint between the source joint and its bones' ends is such a joint (JointPlan::fitted): a joint with a
+// role or elsewhere (a clavicle, a hip bone with a length) is a segment of its own, whose motion the
+// frame rule leaves out of the joint's rotation.
+template <typename SourceDir>
+Mat3 fit_branch_rotation(const JointPlan& jp, const Vec3& primary, const SourceDir& source_dir) {
+  Mat3 h = Mat3::Zero();
+  for (const Bone& b : jp.bones) {
+    const Vec3 d = source_dir(b);
+    if (d.norm() > 1e-12) h += d.normalized() * b.rest_source.transpose();
+  }
+  Mat3 fit = nearest_rotation(h);
+  const Vec3 fitted = fit * jp.bones[static_cast<std::size_t>(jp.primary)].rest_source;
+  const Vec3 target = primary.normalized();
+  const double off = std::acos(std::clamp(fitted.dot(target), -1.0, 1.0));
+  const Vec3 axis = fitted.cross(target);
+  if (off > kPrimarySlackRad && axis.norm() > 1e-12)
+    fit = Eigen::AngleAxisd(off - kPrimarySlackRad, axis.normalized()).toRotationMatrix() * fit;
+  return fit;
+}
+
 // World rotation of a mapped output joint at one frame (see the header's step 3).
 Mat3 mapped_rotation(const JointPlan& jp, const Mat3& up, const std::vector<Mat3>& src_rotation,
                      const std::vector<Vec3>& src_position) {
@@ -406,6 +447,7 @@ Mat3 mapped_rotation(const JointPlan& jp, const Mat3& up, const std::vector<Mat3
       const Vec3 primary = source_dir(jp.bones[static_cast<std::size_t>(jp.primary)]);
       const Vec3 lateral = source_dir(l) - source_dir(r);
       if (primary.norm() < 1e-12 || primary.cross(lateral).norm() < 1e-12) return carried;
+      if (jp.fitted) return fit_branch_rotation(jp, primary, source_dir) * jp.align;
       return frame_of(primary, lateral) * jp.output_frame;
     }
     case Rule::kabsch: {

@@ -8,6 +8,8 @@
 #include <map>
 #include <sstream>
 
+#include <Eigen/SVD>
+
 #include "core/error.h"
 #include "motion/bvh.h"
 #include "motion/joint_names.h"
@@ -247,6 +249,66 @@ TEST_CASE("retarget: there and back matches the original joint positions", "[mot
   CHECK(back.motion.frame_count() == clip.frame_count());
   CHECK(round_trip_error(clip, back, ba, test::representable_joints(a, ab, true), 0) < 1e-9);
   CHECK((back.motion.channels.col(0) - clip.channels.col(0)).cwiseAbs().maxCoeff() < 1e-9);  // root path
+}
+
+TEST_CASE("retarget: hip joints at the pelvis's place move the thighs through a rigid pelvis and back", "[motion][retarget]") {
+  // cgspeed's LHipJoint / RHipJoint sit at the Hips' place, have no role and no partner on most rigs,
+  // and rotate on their own (up to about 12 degrees in the shared 05_06): they move the thighs, which a
+  // rig whose thighs hang rigidly from its pelvis can follow only with the pelvis. Keeping the pelvis's
+  // bone up the torso exact (the frame rule) leaves the thighs' tilt out and the trip there and back
+  // misses the thigh positions by more than 2 % of the height; the pelvis fitted to all its bones holds
+  // them as well as a rigid pelvis can.
+  const Skeleton a = test::cgspeed_rig(true);
+  const Skeleton b = test::daz_rig(true);
+  Motion clip = animate(a, 240, kIdentity, 34.0);
+  const JointMapping ab = map_joints(a, b);
+  const JointMapping ba = map_joints(b, a);
+  REQUIRE(ab.maps());
+  const int hips = a.find_joint("Hips");
+  const std::vector<int> hip_joints = {a.find_joint("LHipJoint"), a.find_joint("RHipJoint")};
+  for (int j = 1; j < a.joint_count(); ++j) {
+    const bool paired = std::any_of(ab.pairs.begin(), ab.pairs.end(), [&](const JointPair& p) { return p.source == j; });
+    const bool hip_joint = std::find(hip_joints.begin(), hip_joints.end(), j) != hip_joints.end();
+    for (int c : rotation_columns(a, j)) {
+      if (hip_joint) clip.channels.col(c) *= 12.0 / 35.0;  // as in 05_06; the other joints move up to 35 degrees
+      else if (!paired) clip.channels.col(c).setZero();   // motion rig B cannot hold (Spine, toes)
+    }
+  }
+  RetargetOptions unpinned;
+  unpinned.pin_feet = false;
+  const RetargetResult there = retarget(clip, rest_clip(b), ab, unpinned);
+  const RetargetResult back = retarget(there.motion, clip, ba, unpinned);
+  const double trip = round_trip_error(clip, back, ba, test::representable_joints(a, ab), 0);
+  // The best any rigid pelvis can do: per frame, the rotation nearest (least squares) to carrying the rest
+  // vectors Hips -> thighs onto the clip's; its worst thigh miss is a lower bound of the trip.
+  FkOptions o;
+  o.include_end_sites = false;
+  o.relative_to_root = true;
+  const PointMatrix ps = forward_kinematics(clip, o);
+  const std::vector<Eigen::Vector3d> rest = rest_points(a);
+  const double height = rest_height(a, guess_up_axis(a));
+  const int thighs[2] = {a.find_joint("LeftUpLeg"), a.find_joint("RightUpLeg")};
+  double bound = 0.0;
+  for (int f = 0; f < clip.frame_count(); ++f) {
+    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+    for (int t : thighs) h += (test::point_of(ps, f, t) - test::point_of(ps, f, hips)) * (rest[static_cast<std::size_t>(t)] - rest[static_cast<std::size_t>(hips)]).transpose();
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+    const Eigen::Matrix3d best = svd.matrixU() * d * svd.matrixV().transpose();
+    for (int t : thighs)
+      bound = std::max(bound, (best * (rest[static_cast<std::size_t>(t)] - rest[static_cast<std::size_t>(hips)]) -
+                               (test::point_of(ps, f, t) - test::point_of(ps, f, hips))).norm() / height);
+  }
+  INFO("trip " << 100.0 * trip << " % of height, best rigid pelvis " << 100.0 * bound << " %");
+  CHECK(bound > 0.003);  // the hip joints do move the thighs off any rigid pelvis
+  CHECK(trip < 0.02);
+  // The pelvis also keeps its bone up the torso near the source's, so it misses the thighs by more than
+  // the bound; kept on that bone exactly (no tilt at all), by over 5 times the bound.
+  CHECK(trip < 5.0 * bound);
+  const test::BoneAngles angles = bone_angles(clip, there, ab);
+  INFO("worst chain bone " << angles.worst_chain_bone);
+  CHECK(angles.chain_max_deg < 5.0);
 }
 
 TEST_CASE("role points: one motion on two rigs gives one body", "[motion][retarget][beats]") {
@@ -490,11 +552,7 @@ TEST_CASE("retarget on the shared clips: bone directions and round trips for eve
       const double trip_all = round_trip_error(c.motion, back, home,
                                                test::representable_joints(c.motion.skeleton, there, true),
                                                r.first_source_frame);
-      // The issue's 2 % is not met on 05_06 since zero-length source bones carry their joint's rotation
-      // (2.26 %, the same onto every rig: motion no other rig holds, docs/retargeting.md); counted and
-      // printed, and a trip beyond 2.5 % fails.
-      CHECK_NOFAIL(trip < 0.02);
-      CHECK(trip < 0.025);
+      CHECK(trip < 0.02);
       trips_over += trip >= 0.02 ? 1 : 0;
       ++retargets;
       if (angles.chain_max_deg > worst_chain) worst_chain = angles.chain_max_deg, worst_chain_at = c.name + " -> " + rig;
