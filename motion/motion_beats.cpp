@@ -801,19 +801,54 @@ Eigen::Vector3d perpendicular_unit(const Eigen::Vector3d& v, const Eigen::Vector
   return unit_or(v - v.dot(axis) * axis, fallback);
 }
 
-// The joint that splits the torso for role_beat_points: the first joint above the pelvis on the way to
-// the chest that is not at the pelvis's place (a zero OFFSET, cgspeed's LowerBack, has no direction);
-// -1 when there is none below the chest or the rig has no chest role.
-int torso_middle_joint(const Skeleton& skeleton, const JointRoles& roles) {
-  const int pelvis = roles[JointRole::pelvis], chest = roles[JointRole::chest];
-  if (chest < 0 || pelvis < 0) return -1;
-  std::vector<int> chain;  // chest's ancestors below it, down to the pelvis's child
-  for (int j = skeleton.parents[static_cast<std::size_t>(chest)]; j >= 0 && j != pelvis; j = skeleton.parents[static_cast<std::size_t>(j)])
-    chain.push_back(j);
-  const double height = std::max(rest_height(skeleton, guess_up_axis(skeleton)), 1e-12);
-  for (auto it = chain.rbegin(); it != chain.rend(); ++it)
-    if (skeleton.offsets[static_cast<std::size_t>(*it)].norm() >= 1e-4 * height) return *it;
-  return -1;
+// A torso segment of role_beat_points between two role joints (pelvis -> spine, chest -> neck). Where
+// `to` sits at `from`'s place (cgspeed's LowerBack at the Hips, Neck at Spine1) the segment has no
+// direction of its own; as the retarget carries such a bone (motion/retarget.h, step 2), it takes the
+// rest offset from `from` to the first joint on the way from `to` towards `toward` that lies elsewhere,
+// turned by `from`'s world rotation (the joints between at rest). So a clip and its retargeted copy give
+// the segment one direction, and the torso above turns with `to`'s own rotation only once.
+struct TorsoSegment {
+  int from = -1, to = -1;
+  bool carried = false;
+  Eigen::Vector3d rest_offset = Eigen::Vector3d::Zero();  // carried: from -> that joint, rest pose
+  std::vector<int> chain;                                 // carried: root ... from
+};
+
+TorsoSegment torso_segment(const Skeleton& skeleton, int from, int to, int toward) {
+  TorsoSegment segment{from, to, false, Eigen::Vector3d::Zero(), {}};
+  if (from < 0 || to < 0) return segment;
+  const std::vector<Eigen::Vector3d> rest = rest_points(skeleton);
+  const double min_length = 1e-4 * std::max(rest_height(skeleton, guess_up_axis(skeleton)), 1e-12);
+  auto at = [&](int j) { return rest[static_cast<std::size_t>(j)]; };
+  if ((at(to) - at(from)).norm() >= min_length) return segment;
+  std::vector<int> path;  // toward ... below `to`
+  for (int j = toward; j >= 0 && j != to; j = skeleton.parents[static_cast<std::size_t>(j)]) path.push_back(j);
+  if (toward < 0 || path.empty() || skeleton.parents[static_cast<std::size_t>(path.back())] != to) return segment;
+  for (auto it = path.rbegin(); it != path.rend(); ++it)
+    if ((at(*it) - at(from)).norm() >= min_length) {
+      segment.carried = true;
+      segment.rest_offset = at(*it) - at(from);
+      for (int j = from; j >= 0; j = skeleton.parents[static_cast<std::size_t>(j)]) segment.chain.push_back(j);
+      std::reverse(segment.chain.begin(), segment.chain.end());
+      break;
+    }
+  return segment;
+}
+
+// The segment's vector at one frame (world orientation): carried, or between the joints' points.
+Eigen::Vector3d torso_vector(const Motion& motion, const TorsoSegment& segment, int frame, const PointMatrix& joints) {
+  if (!segment.carried) {
+    return (joints.row(frame).segment<3>(3 * segment.to) - joints.row(frame).segment<3>(3 * segment.from)).transpose();
+  }
+  Eigen::Matrix3d world = Eigen::Matrix3d::Identity();
+  for (int j : segment.chain) {
+    const auto columns = rotation_columns(motion.skeleton, j);
+    Eigen::Vector3d angles = Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a)
+      if (columns[static_cast<std::size_t>(a)] >= 0) angles[a] = motion.channels(frame, columns[static_cast<std::size_t>(a)]);
+    world = world * euler_to_matrix(joint_euler_order(motion.skeleton, j), angles);
+  }
+  return world * segment.rest_offset;
 }
 
 }  // namespace
@@ -836,8 +871,10 @@ PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles) {
   const int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
   // The torso's two segments run pelvis -> spine -> chest; a rig with only one of spine and chest has one.
   const int chest_joint = roles[R::chest] >= 0 ? roles[R::chest] : roles[R::spine];
-  const int spine_joint = torso_middle_joint(motion.skeleton, roles);
+  const int spine_joint = roles[R::chest] >= 0 ? roles[R::spine] : -1;
   const int neck_joint = roles[R::neck];
+  const TorsoSegment lower_segment = torso_segment(motion.skeleton, roles[R::pelvis], spine_joint, chest_joint);
+  const TorsoSegment neck_segment = torso_segment(motion.skeleton, chest_joint, neck_joint, head ? roles[R::head] : -1);
   auto at = [&](int f, int joint) { return Eigen::Vector3d(joints.row(f).segment<3>(3 * joint).transpose()); };
   Eigen::Vector3d world_up = Eigen::Vector3d::Zero();
   world_up[up] = 1.0;
@@ -852,7 +889,7 @@ PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles) {
     const Eigen::Vector3d pelvis = at(f, roles[R::pelvis]);
     const Eigen::Vector3d chest = at(f, chest_joint);
     const Eigen::Vector3d spine = spine_joint >= 0 ? at(f, spine_joint) : 0.5 * (pelvis + chest);
-    const Eigen::Vector3d lower = direction(0, spine - pelvis);
+    const Eigen::Vector3d lower = direction(0, spine_joint >= 0 ? torso_vector(motion, lower_segment, f, joints) : Eigen::Vector3d(spine - pelvis));
     const Eigen::Vector3d upper = direction(1, chest - spine);
     p[0] = Eigen::Vector3d::Zero();                                // the pelvis
     p[1] = 0.5 * kTorsoLength * (lower + upper);                   // the chest
@@ -877,7 +914,7 @@ PointMatrix role_beat_points(const Motion& motion, const JointRoles& roles) {
     if (head) {
       const Eigen::Vector3d top = at(f, roles[R::head]);
       const Eigen::Vector3d neck = neck_joint >= 0 ? at(f, neck_joint) : 0.5 * (chest + top);
-      p[15] = p[1] + 0.5 * kNeckLength * direction(12, neck - chest);
+      p[15] = p[1] + 0.5 * kNeckLength * direction(12, neck_joint >= 0 ? torso_vector(motion, neck_segment, f, joints) : Eigen::Vector3d(neck - chest));
       p[16] = p[15] + 0.5 * kNeckLength * direction(13, top - neck);
     }
     // The heading (the hip line on the floor plane) removed: turning is not movement variance.

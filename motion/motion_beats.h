@@ -164,8 +164,10 @@ PointMatrix joint_beat_points(const Motion& motion, bool remove_heading = true);
 // hip, knee and ankle, per arm (left, right) the shoulder, elbow and wrist, the spine, the neck and the
 // head. They are placed with fixed segment lengths (anthropometric fractions of the height) along the
 // clip's world directions between its role joints: the torso's two halves along pelvis -> spine and
-// spine -> chest (the spine: the first joint above the pelvis not at its place; one direction without
-// one), the neck and head along chest -> neck -> head (without a neck role, halfway); the hips and the
+// spine -> chest (one direction without a spine role), the neck and head along chest -> neck -> head
+// (without a neck role, halfway); a segment whose end joint sits at its start's place (cgspeed's
+// LowerBack at the Hips, Neck at Spine1) points along the rest offset to the next joint elsewhere,
+// turned by the start joint's world rotation, as the retarget carries such a bone; the hips and the
 // shoulders on the lines between the left and right thighs and upper arms, made perpendicular to the
 // lower and the upper torso; each limb segment along the direction between its two role joints. Each
 // frame is turned about the world up axis (guess_world_up_axis) by minus the heading of the hip line.

@@ -586,8 +586,9 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
   // Asserted: onto its own rig every clip keeps >= 90 % of its beats within +-1 frame, with the role
   // points (BeatPoints::roles, the same body whatever the rig) and with the joint points (the default,
   // every joint of the rig). Onto the other rigs the role points keep them on at least three times as
-  // many retargets as the joint points, and on the median retarget; the issue's target (every
-  // retarget) is checked without failing, and the figures are printed (docs/retargeting.md).
+  // many retargets as the joint points, on the median retarget and on at least 90 % of the retargets;
+  // the issue's target (every retarget) is checked without failing, and the figures are printed
+  // (docs/retargeting.md).
   CADENCE_REQUIRE_SHARED(shared);
   const std::vector<SharedClip> clips = load_shared(shared);
   const auto rigs = rigs_of(clips);
@@ -638,7 +639,7 @@ TEST_CASE("retarget on the shared clips: motion beats stay within a frame", "[mo
   // The role points keep the source's beats on at least three times as many retargets, and on most.
   CHECK(cross_ok >= 3 * joints_ok);
   CHECK(cross_shares[cross_shares.size() / 2] >= 0.9);
-  CHECK_NOFAIL(static_cast<double>(cross_ok) >= 0.9 * static_cast<double>(cross_total));
+  CHECK(static_cast<double>(cross_ok) >= 0.9 * static_cast<double>(cross_total));
   WARN("beats within +-1 frame: own rig worst " << worst_self << "; other rigs, role points: " << cross_ok << " of "
        << cross_total << " retargets >= 0.9, median share " << cross_shares[cross_shares.size() / 2] << ", worst "
        << cross_shares.front() << " (" << worst_at << "); joint points: " << joints_ok << " of " << cross_total
