@@ -57,6 +57,13 @@ std::vector<std::string> split_fields(const std::string& line) {
 }
 #pragma GCC diagnostic pop
 
+// The output joint a map line names; throws ParseError "map:line: ..." when the output rig lacks it.
+int map_output_joint(const JointMap& joint_map, const JointMapEntry& e, const Skeleton& output) {
+  const int o = output.find_joint(e.output);
+  if (o < 0) fail_map(joint_map.path, static_cast<std::size_t>(e.line), "output joint '" + e.output + "' is not a joint of the output rig");
+  return o;
+}
+
 // ---- world pose of a frame ------------------------------------------------------------------------
 
 struct JointChannels {
@@ -582,6 +589,10 @@ JointMap read_joint_map(const std::filesystem::path& path) {
   return parse_joint_map(text.str(), path.string());
 }
 
+void check_joint_map_outputs(const JointMap& joint_map, const Skeleton& output) {
+  for (const JointMapEntry& e : joint_map.entries) map_output_joint(joint_map, e, output);
+}
+
 JointMapping map_joints(const Skeleton& source, const Skeleton& output, const JointMap& joint_map) {
   JointMapping m;
   m.source_roles = find_joint_roles(source);
@@ -609,8 +620,7 @@ JointMapping map_joints(const Skeleton& source, const Skeleton& output, const Jo
   for (const JointMapEntry& e : joint_map.entries) {
     const int s = source.find_joint(e.source);
     if (s < 0) fail_map(joint_map.path, static_cast<std::size_t>(e.line), "source joint '" + e.source + "' is not a joint of the source rig");
-    const int o = output.find_joint(e.output);
-    if (o < 0) fail_map(joint_map.path, static_cast<std::size_t>(e.line), "output joint '" + e.output + "' is not a joint of the output rig");
+    const int o = map_output_joint(joint_map, e, output);
     int& seen = line_of_output[static_cast<std::size_t>(o)];
     if (seen > 0)
       fail_map(joint_map.path, static_cast<std::size_t>(e.line),

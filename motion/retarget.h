@@ -22,7 +22,12 @@
 //    - a branch joint with a left/right pair of bones (pelvis: thighs; chest: shoulders or upper arms)
 //      and another bone (the spine, the neck): the frame of the other bone (exact) and the left-right
 //      line (perpendicular part) - the angles between a pelvis's bones differ between rigs, so no
-//      rotation can match them all; this keeps the torso's direction and the hip line.
+//      rotation can match them all; this keeps the torso's direction and the hip line. Where role-less
+//      source joints at the source joint's own place sit between it and its bones' ends (cgspeed's
+//      LHipJoint / RHipJoint at the Hips), they are part of its body, which is then not rigid: the
+//      source rotation is instead the least-squares fit of its own rest bones onto their current
+//      directions, the other bone kept within 3 degrees of the source's (the thighs follow the hip
+//      joints as far as a rigid pelvis can).
 //    - other branch joints: the least-squares rotation of the bones onto the source's (Kabsch), pulled
 //      lightly towards M W_s(src j) A_j where the bones do not determine it.
 //    - no bone (hand, head, feet without toes): M W_s(src j) A_p with the alignment A_p of its nearest
@@ -94,6 +99,10 @@ struct JointMapping {
 // plays it. Throws ParseError "map:line: ..." when a map line names a joint the rig lacks or
 // maps a second source joint onto an output joint already mapped on another line.
 JointMapping map_joints(const Skeleton& source, const Skeleton& output, const JointMap& joint_map = {});
+
+// Throws ParseError "map:line: output joint 'X' is not a joint of the output rig" for the first map line
+// naming an output joint `output` lacks (the check map_joints makes on each line).
+void check_joint_map_outputs(const JointMap& joint_map, const Skeleton& output);
 
 // True when frame 0 of `motion` is an added T-pose: its pose (root rotation and translation ignored) is
 // the rest pose within 3 % of the rest height at every joint, and the jump to frame 1 (largest joint

@@ -4,8 +4,6 @@
 #include <map>
 #include <set>
 
-#include "core/error.h"
-
 namespace cadence::sync {
 
 std::string rig_key(std::vector<std::string> names) {
@@ -50,13 +48,6 @@ bool joint_map_applies(const motion::JointMap& joint_map, const motion::Skeleton
   return !joint_map.entries.empty() &&
          std::all_of(joint_map.entries.begin(), joint_map.entries.end(),
                      [&](const motion::JointMapEntry& e) { return source.find_joint(e.source) >= 0; });
-}
-
-void check_joint_map_outputs(const motion::JointMap& joint_map, const motion::Skeleton& output) {
-  for (const motion::JointMapEntry& e : joint_map.entries)
-    if (output.find_joint(e.output) < 0)
-      throw ParseError(joint_map.path, static_cast<std::size_t>(e.line),
-                       "output joint '" + e.output + "' is not a joint of the output rig");
 }
 
 }  // namespace cadence::sync

@@ -40,7 +40,8 @@ std::string unmappable_rig_warning(const std::string& clip, const std::string& r
 // A joint map (--joint-map) is written for one source rig: it applies to a clip whose rig holds every
 // source joint it names (and is then passed to motion::map_joints); other clips map without it.
 bool joint_map_applies(const motion::JointMap& joint_map, const motion::Skeleton& source);
-// Throws ParseError "map:line: ..." for a map line naming an output joint the output skeleton lacks.
-void check_joint_map_outputs(const motion::JointMap& joint_map, const motion::Skeleton& output);
+// The output side of a map is checked once for the output skeleton, by motion's check (the one
+// map_joints makes): ParseError "map:line: ..." for a line naming an output joint the skeleton lacks.
+using motion::check_joint_map_outputs;
 
 }  // namespace cadence::sync
