@@ -35,40 +35,61 @@ std::string quote(std::string_view token) {
 
 inline bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
-// The leading decimal digits (at most 8) of the 8 bytes at p: returns how many, their value in
-// out_value. SWAR (one 64-bit word for 8 characters; the digit test and the conversion of Lemire's
-// fast_float, parse_eight_digits_unrolled), little-endian byte order.
-inline int eight_digits(const char* p, std::uint64_t& out_value) {
+// SWAR digit helpers (one 64-bit word holds 8 characters, little-endian byte order only; the digit
+// test and the conversion of Lemire's fast_float, parse_eight_digits_unrolled).
+
+// How many of the word's leading bytes are decimal digits (0 to 8). A byte is a digit when its high
+// nibble is 3 and adding 6 keeps it 3; a carry out of a byte only reaches bytes after the first
+// non-digit, which do not count.
+inline int leading_digits(std::uint64_t x) {
   constexpr std::uint64_t kHigh = 0xF0F0F0F0F0F0F0F0ull, kZeros = 0x3030303030303030ull;
-  std::uint64_t x = 0;
-  std::memcpy(&x, p, 8);
-  // A byte is a digit when its high nibble is 3 and adding 6 keeps it 3; a carry out of a byte only
-  // reaches bytes after the first non-digit, which are discarded.
   const std::uint64_t bad = ((x & kHigh) ^ kZeros) | (((x + 0x0606060606060606ull) & kHigh) ^ kZeros);
-  const int n = bad == 0 ? 8 : std::countr_zero(bad) / 8;
-  if (n == 0) {
-    out_value = 0;
-    return 0;
-  }
-  // Subtracting '0' borrows only out of non-digit bytes, i.e. into discarded ones; the shift drops them
-  // and leaves leading zeros in front of the n digits.
+  return bad == 0 ? 8 : std::countr_zero(bad) / 8;
+}
+
+// The value of the word's first n digits, 1 <= n <= 8 (leading_digits(x) >= n). Subtracting '0'
+// borrows only out of non-digit bytes, i.e. into discarded ones; the shift drops them and leaves
+// leading zeros in front of the n digits.
+inline std::uint64_t digits_value(std::uint64_t x, int n) {
+  constexpr std::uint64_t kZeros = 0x3030303030303030ull;
   std::uint64_t v = (x - kZeros) << (8 * (8 - n));
   v = v * 10 + (v >> 8);
-  v = (((v & 0x000000FF000000FFull) * (100 + (1000000ull << 32))) +
-       (((v >> 16) & 0x000000FF000000FFull) * (1 + (10000ull << 32)))) >> 32;
-  out_value = v;
+  return (((v & 0x000000FF000000FFull) * (100 + (1000000ull << 32))) +
+          (((v >> 16) & 0x000000FF000000FFull) * (1 + (10000ull << 32)))) >> 32;
+}
+
+inline std::uint64_t load_word(const char* p) {
+  std::uint64_t x = 0;
+  std::memcpy(&x, p, 8);
+  return x;
+}
+
+// The leading decimal digits (at most 8) of the 8 bytes at p: returns how many, their value in
+// out_value.
+inline int eight_digits(const char* p, std::uint64_t& out_value) {
+  const std::uint64_t x = load_word(p);
+  const int n = leading_digits(x);
+  out_value = n == 0 ? 0 : digits_value(x, n);
   return n;
+}
+
+constexpr std::uint64_t kPowersOfTenInt[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
+constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// -magnitude when negative, without a branch on the sign (magnitude >= 0, also +0: -0 then).
+inline double with_sign(double magnitude, bool negative) {
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(magnitude) | (std::uint64_t{negative} << 63));
 }
 
 // Appends the run of digits at q to mantissa (mantissa * 10^count + value; wraps past 19 digits, which
 // the caller rejects by count); returns its end.
 inline const char* consume_digits(const char* q, const char* end, std::uint64_t& mantissa) {
-  static constexpr std::uint64_t kPowers[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
   if constexpr (std::endian::native == std::endian::little) {
     while (end - q >= 8) {
       std::uint64_t value = 0;
       const int n = eight_digits(q, value);
-      mantissa = mantissa * kPowers[n] + value;
+      mantissa = mantissa * kPowersOfTenInt[n] + value;
       q += n;
       if (n < 8) return q;
     }
@@ -86,9 +107,6 @@ inline const char* consume_digits(const char* q, const char* end, std::uint64_t&
 // bit-identical to std::from_chars. Returns the end of the number in out_value, or nullptr when the
 // token is anything else (the caller then asks std::from_chars, which also reports the errors).
 const char* read_plain_decimal(const char* p, const char* end, double& out_value) {
-  static constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                            1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                            1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   constexpr int kMaxDigits = 19;  // 10^19 - 1 < 2^64: the mantissa cannot overflow
   constexpr std::uint64_t kMaxExact = std::uint64_t{1} << 53;
   const bool negative = p < end && *p == '-';
@@ -111,9 +129,32 @@ const char* read_plain_decimal(const char* p, const char* end, double& out_value
   }
   if (digits > kMaxDigits || decimals > 22 || mantissa > kMaxExact) return nullptr;
   if (q < end && !is_space(*q)) return nullptr;
-  const double magnitude = static_cast<double>(mantissa) / kPowersOfTen[decimals];
-  out_value = negative ? -magnitude : magnitude;
+  out_value = with_sign(static_cast<double>(mantissa) / kPowersOfTen[decimals], negative);
   return q;
+}
+
+// Bytes read_short_decimal may look at from its p: a sign, two 8-byte words and the terminator.
+constexpr std::ptrdiff_t kShortDecimalBytes = 18;
+
+// The spelling nearly every exporter writes, -?D{1,7}.D{1,7} followed by whitespace, in two 8-byte
+// words and no loop: the same exact value as read_plain_decimal (at most 14 digits, so the mantissa is
+// below 2^53, and at most 7 decimals). Requires end - p >= kShortDecimalBytes. Returns nullptr for
+// anything else, which the caller hands to read_plain_decimal.
+inline const char* read_short_decimal(const char* p, double& out_value) {
+  const bool negative = *p == '-';
+  p += negative;
+  const std::uint64_t whole_word = load_word(p);
+  const int whole = leading_digits(whole_word);
+  if (whole == 0 || whole == 8 || p[whole] != '.') return nullptr;
+  const std::uint64_t fraction_word = load_word(p + whole + 1);
+  const int decimals = leading_digits(fraction_word);
+  if (decimals == 0 || decimals == 8) return nullptr;
+  const char* stop = p + whole + 1 + decimals;
+  if (!is_space(*stop)) return nullptr;
+  const std::uint64_t mantissa =
+      digits_value(whole_word, whole) * kPowersOfTenInt[decimals] + digits_value(fraction_word, decimals);
+  out_value = with_sign(static_cast<double>(mantissa) / kPowersOfTen[decimals], negative);
+  return stop;
 }
 
 // A cursor over the whole file buffer that knows its 1-based line number.
@@ -201,20 +242,39 @@ public:
   }
 
   // Frame lines: parse the numbers of one line into out (at most `expected`), returning how many the
-  // line holds. Advances past the newline. Hot loop of the reader: plain decimals take the exact fast
-  // path of read_plain_decimal; anything else (exponents, long mantissas, bad tokens) goes to from_chars.
+  // line holds. Advances past the newline. Hot loop of the reader: short decimals take the exact fast
+  // path of read_short_decimal, other plain decimals that of read_plain_decimal; anything else
+  // (exponents, long mantissas, bad tokens) goes to from_chars.
   std::size_t read_frame_line(double* out, std::size_t expected, const double* scale) {
     std::size_t count = 0;
     last_line_ = line_;
     const char* p = text_.data() + pos_;
     const char* end = text_.data() + text_.size();
     while (true) {
+      // The common layout, short decimals each followed by one space, runs without the general token
+      // handling below; anything else (other blanks, '+', other spellings, the end of the line, the
+      // file's last bytes) goes there from the token's start.
+      if constexpr (std::endian::native == std::endian::little) {
+        while (count < expected && end - p >= kShortDecimalBytes) {
+          double value = 0.0;
+          const char* stop = read_short_decimal(p, value);
+          if (stop == nullptr) break;
+          out[count] = value * scale[count];
+          ++count;
+          p = stop;
+          if (*p != ' ') break;
+          ++p;
+        }
+      }
       while (p < end && is_blank(*p)) ++p;
       if (p >= end || *p == '\n') break;
       const char* token_start = p;
       const char* first = (*p == '+') ? p + 1 : p;
       double value = 0.0;
-      const char* stop = read_plain_decimal(first, end, value);
+      const char* stop = std::endian::native == std::endian::little && end - first >= kShortDecimalBytes
+                             ? read_short_decimal(first, value)
+                             : nullptr;
+      if (stop == nullptr) stop = read_plain_decimal(first, end, value);
       if (stop == nullptr) {
         const auto [from_chars_stop, ec] = std::from_chars(first, end, value);
         stop = from_chars_stop;
