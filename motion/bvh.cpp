@@ -143,16 +143,19 @@ constexpr std::ptrdiff_t kShortDecimalBytes = 18;
 inline const char* read_short_decimal(const char* p, double& out_value) {
   const bool negative = *p == '-';
   p += negative;
-  const std::uint64_t whole_word = load_word(p);
-  const int whole = leading_digits(whole_word);
+  // Token boundaries by predicted branches (a column's digit counts repeat from frame to frame), the
+  // digits' values by SWAR: the next token's position then does not wait on the arithmetic.
+  int whole = 0;
+  while (whole < 8 && is_digit(p[whole])) ++whole;
   if (whole == 0 || whole == 8 || p[whole] != '.') return nullptr;
-  const std::uint64_t fraction_word = load_word(p + whole + 1);
-  const int decimals = leading_digits(fraction_word);
+  const char* fraction = p + whole + 1;
+  int decimals = 0;
+  while (decimals < 8 && is_digit(fraction[decimals])) ++decimals;
   if (decimals == 0 || decimals == 8) return nullptr;
-  const char* stop = p + whole + 1 + decimals;
+  const char* stop = fraction + decimals;
   if (!is_space(*stop)) return nullptr;
   const std::uint64_t mantissa =
-      digits_value(whole_word, whole) * kPowersOfTenInt[decimals] + digits_value(fraction_word, decimals);
+      digits_value(load_word(p), whole) * kPowersOfTenInt[decimals] + digits_value(load_word(fraction), decimals);
   out_value = with_sign(static_cast<double>(mantissa) / kPowersOfTen[decimals], negative);
   return stop;
 }
