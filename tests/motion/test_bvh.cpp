@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/units.h"
 #include "motion/bvh.h"
 #include "motion/fk.h"
 #include "test_support.h"
@@ -127,6 +128,40 @@ TEST_CASE("frame values are bit-identical to std::from_chars for every number sp
     INFO(token);
     CHECK(std::memcmp(&got, &expected, sizeof got) == 0);
   }
+}
+
+TEST_CASE("a token among short decimals is read as from_chars reads it, or named with its line", "[motion][bvh]") {
+  // Frame lines of short decimals (-?D{1,7}.D{1,7}) take a fast path; any other token in such a line,
+  // at its start, middle or end, must give the value or the error of the general path.
+  const auto clip = [](const std::string& token, int column) {
+    std::string text =
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+        "Xrotation\n}\nMOTION\nFrames: 5\nFrame Time: 0.01\n";  // frame f is on line 10 + f
+    for (int f = 0; f < 5; ++f) {
+      for (int c = 0; c < 6; ++c)
+        text += (f == 2 && c == column ? token : std::to_string(c - 3) + ".12345" + std::to_string(f)) + (c < 5 ? " " : "\n");
+    }
+    return text;
+  };
+  const char* valid[] = {"+1.5", "1.", "12345678.5", "1.12345678", "-0.000000", "7", "-7", ".5", "1e3", "1234567.1234567"};
+  for (const char* token : valid)
+    for (int column : {0, 2, 5}) {
+      INFO(token << " in column " << column);
+      const Motion m = parse_bvh(clip(token, column), "valid.bvh");
+      const char* first = token + (token[0] == '+' ? 1 : 0);
+      double expected = 0.0;
+      REQUIRE(std::from_chars(first, token + std::strlen(token), expected).ec == std::errc());
+      if (column >= 3) expected = cadence::degrees_to_radians(1.0) * expected;
+      const double got = m.channels(2, column);
+      CHECK(std::memcmp(&got, &expected, sizeof got) == 0);
+    }
+  const char* bad[] = {"2.5x", "1..5", "--1.5", "-", "1.2.3", "x1.5", "1.5-"};
+  for (const char* token : bad)
+    for (int column : {0, 2, 5}) {
+      INFO(token << " in column " << column);
+      CHECK_THROWS_WITH(parse_bvh(clip(token, column), "bad.bvh"),
+                        Contains(std::string("bad.bvh:12: expected a number, found '") + token + "'"));
+    }
 }
 
 TEST_CASE("a tab after Frames: is accepted", "[motion][bvh]") {
