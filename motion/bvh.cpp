@@ -133,13 +133,14 @@ const char* read_plain_decimal(const char* p, const char* end, double& out_value
   return q;
 }
 
-// Bytes read_short_decimal may look at from its p: a sign, two 8-byte words and the terminator.
+// Bytes read_short_decimal may read from its p: a sign, then two 8-byte words (the integer digits with
+// the point, the fraction digits with the terminator): 17, and one to spare.
 constexpr std::ptrdiff_t kShortDecimalBytes = 18;
 
-// The spelling nearly every exporter writes, -?D{1,7}.D{1,7} followed by whitespace, in two 8-byte
-// words and no loop: the same exact value as read_plain_decimal (at most 14 digits, so the mantissa is
-// below 2^53, and at most 7 decimals). Requires end - p >= kShortDecimalBytes. Returns nullptr for
-// anything else, which the caller hands to read_plain_decimal.
+// The spelling nearly every exporter writes, -?D{1,7}.D{1,7} followed by whitespace: the same exact
+// value as read_plain_decimal (at most 14 digits, so the mantissa is below 2^53, and at most 7
+// decimals), with each part's digits converted as one 8-byte word. Requires end - p >=
+// kShortDecimalBytes. Returns nullptr for anything else, which the caller hands to read_plain_decimal.
 inline const char* read_short_decimal(const char* p, double& out_value) {
   const bool negative = *p == '-';
   p += negative;
