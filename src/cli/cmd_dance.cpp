@@ -43,6 +43,10 @@ void setup_dance(CLI::App& sub, DanceCliOptions& options) {
   sub.add_option("--junction-weight", options.junction_weight,
                  "cost of a junction off a bar start (half of it on a bar start inside a section, none at a section start)")
       ->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  sub.add_option("--section-intensity", options.section_intensity,
+                 "cost per beat of playing material whose motion energy departs from its section's target (the "
+                 "loudest section the most energetic material, the quietest the calmest; 0: off)")
+      ->capture_default_str()->check(CLI::Range(0.0, 100.0));
   sub.add_flag("--repeat-sections", options.repeat_sections,
                "a section that repeats an earlier one (a chorus) dances the same source frames as its first occurrence");
   sub.add_option("--blend-window-s", options.blend_window_s,
@@ -144,6 +148,7 @@ int run_dance(const DanceCliOptions& options) {
   dance.plan.seed = options.seed;
   dance.plan.variety = options.variety;
   dance.plan.junction_weight = options.junction_weight;
+  dance.plan.section_intensity_weight = options.section_intensity;
   dance.plan.repeat_sections = options.repeat_sections;
   if (options.fps > 0.0) dance.frame_time_s = 1.0 / options.fps;
   dance.blend_window_s = options.blend_window_s;

@@ -1,5 +1,5 @@
 // `cadence dance MUSIC --db DIR -o OUT.bvh [--plan PLAN.json] [--fps N] [--seed S]
-//                [--max-speed-change 0.25] [--variety X] [--junction-weight X] [--repeat-sections] [--skeleton FILE.bvh] [--joint-map FILE] [--blend-window-s 0.3] [--blend-window-beats 0.75]
+//                [--max-speed-change 0.25] [--variety X] [--junction-weight X] [--section-intensity X] [--repeat-sections] [--skeleton FILE.bvh] [--joint-map FILE] [--blend-window-s 0.3] [--blend-window-beats 0.75]
 //                [--index FILE] [--report REPORT.html] [--blend OUT.blend [--blender PATH]]`:
 // analyzes the music, annotates DIR (or refreshes its index, DIR/index.json or --index, when missing or
 // stale), loads its clips onto one output skeleton (--skeleton's, or the rig holding the most motion
@@ -29,6 +29,7 @@ struct DanceCliOptions {
   double max_speed_change = 0.25;
   double variety = sync::kDefaultVariety;  // planner cost per second of re-used source material (sync/synth/plan.h)
   double junction_weight = sync::PlanOptions{}.junction_weight;  // structure term (sync/synth/plan.h)
+  double section_intensity = sync::kDefaultSectionIntensity;  // section intensity term (sync/synth/plan.h)
   bool repeat_sections = false;  // a repeated section dances its first occurrence's source frames
   std::string skeleton;          // output rig; empty: the rig whose usable clips hold the most motion beats
   std::string joint_map;         // --joint-map FILE (motion::read_joint_map); empty: none

@@ -169,11 +169,15 @@ std::string dance_plan_json(const DanceResult& result, const MusicBeats& music, 
   json section_intensity = json::array();
   for (std::size_t i = 0; i < intensity.section_strength.size(); ++i)
     section_intensity.push_back({{"strength_quantile", intensity.section_strength[i]},
-                                 {"energy_quantile", finite_or_null(intensity.section_energy[i])}});
+                                 {"energy_quantile", finite_or_null(intensity.section_energy[i])},
+                                 {"energy_target", i < intensity.section_target.size()
+                                                       ? json(intensity.section_target[i]) : json(nullptr)}});
   out["intensity"] = {{"measured", "quantiles of the music's onset strength over its beats and of the played motion "
                                    "energy over the database's beat intervals"},
                       {"step_rank_correlation", finite_or_null(intensity.step_rank_correlation)},
-                      {"sections", std::move(section_intensity)}};
+                      {"sections", std::move(section_intensity)},
+                      {"section_pairs", intensity.section_pairs},
+                      {"section_pairs_ordered", intensity.section_pairs_ordered}};
   const JunctionPlacement placement = junction_placement(result.plan, music);
   out["junctions_on_bar_starts"] = placement.on_bar_starts;
   out["junctions_on_section_starts"] = placement.on_section_starts;

@@ -36,6 +36,38 @@ std::vector<double> quantiles(const std::vector<double>& values) {
   return q;
 }
 
+// Per section, the mean of the beats' strength quantiles (the section's loudness); beats outside the music
+// are left out.
+std::vector<double> section_strengths(const MusicBeats& music, const std::vector<double>& strength_q) {
+  std::vector<double> out;
+  for (const MusicSection& sec : music.sections) {
+    double sum = 0.0;
+    for (int b = sec.first_beat; b < sec.first_beat + sec.beat_count && b < static_cast<int>(strength_q.size()); ++b)
+      sum += strength_q[static_cast<std::size_t>(b)];
+    out.push_back(sum / std::max(1, sec.beat_count));
+  }
+  return out;
+}
+
+// The section intensity term's energy target per section: the section's rank of loudness among the
+// song's sections in [0, 1], tied sections sharing their mean rank. Empty (the term is off) with fewer
+// than 2 sections or when every section is as loud as the others.
+std::vector<double> section_targets(const std::vector<double>& loudness) {
+  if (loudness.size() < 2) return {};
+  const auto [lo, hi] = std::minmax_element(loudness.begin(), loudness.end());
+  if (!(*hi > *lo)) return {};
+  std::vector<double> t;
+  for (double l : loudness) {
+    int below = 0, equal = 0;
+    for (double m : loudness) {
+      below += m < l ? 1 : 0;
+      equal += m == l ? 1 : 0;
+    }
+    t.push_back((below + 0.5 * (equal - 1)) / static_cast<double>(loudness.size() - 1));
+  }
+  return t;
+}
+
 void validate(const PlanOptions& o) {
   auto fail = [](const std::string& what) { throw ParameterError("plan: " + what); };
   if (!(o.max_speed_change > 0.0 && o.max_speed_change <= 1.0))
@@ -45,7 +77,8 @@ void validate(const PlanOptions& o) {
   if (o.history_segments < 0) fail("history_segments must be >= 0");
   if (!(o.seed_jitter >= 0.0 && o.seed_jitter < 1.0)) fail("seed_jitter must be in [0, 1)");
   for (double w : {o.transition_weight, o.jump_penalty, o.speed_weight, o.intensity_weight, o.reuse_penalty, o.hold_weight,
-                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty, o.variety, o.junction_weight})
+                   o.skipped_beat_penalty, o.extra_beat_penalty, o.unclear_beat_penalty, o.variety, o.junction_weight,
+                   o.section_intensity_weight})
     if (!(w >= 0.0) || !std::isfinite(w)) fail("cost weights must be finite and >= 0");
   if (!(o.variety_decay >= 0.0 && o.variety_decay <= 1.0))
     fail("variety_decay=" + std::to_string(o.variety_decay) + " must be in [0, 1]");
@@ -84,10 +117,22 @@ struct CostModel {
   std::vector<double> music_quantile;  // empty: no intensity term
 
   std::vector<double> junction_extra;  // per music beat: the structure term of a jump there; empty: none
+  std::vector<double> energy_target;   // per music beat: its section's energy target (NaN outside every
+                                       // section); empty: no section intensity term
 
   CostModel(const BeatGraph& g, const MusicBeats& m, const PlanOptions& o)
       : graph(g), music(m), options(o), lo(min_speed_ratio(o)), hi(max_speed_ratio(o)) {
     if (!m.strength.empty()) music_quantile = quantiles(m.strength);
+    if (o.section_intensity_weight > 0.0 && !music_quantile.empty()) {
+      const std::vector<double> targets = section_targets(section_strengths(m, music_quantile));
+      if (!targets.empty()) {
+        energy_target.assign(m.beat_times_s.size(), std::numeric_limits<double>::quiet_NaN());
+        for (std::size_t i = 0; i < m.sections.size(); ++i)
+          for (int b = m.sections[i].first_beat;
+               b < m.sections[i].first_beat + m.sections[i].beat_count && b < static_cast<int>(energy_target.size()); ++b)
+            energy_target[static_cast<std::size_t>(b)] = targets[i];
+      }
+    }
     if (o.junction_weight > 0.0 && (!m.bar_start_beats.empty() || !m.sections.empty())) {
       junction_extra.assign(m.beat_times_s.size(), o.junction_weight);
       for (int b : m.bar_start_beats)
@@ -124,6 +169,8 @@ struct CostModel {
       for (int i = 0; i < q; ++i) energy += graph.energy_quantile[static_cast<std::size_t>(s + i)];
       energy /= q;
       cost += options.intensity_weight * std::abs(music_quantile[static_cast<std::size_t>(j2)] - energy) * span;
+      if (!energy_target.empty() && std::isfinite(energy_target[static_cast<std::size_t>(j)]))
+        cost += options.section_intensity_weight * std::abs(energy_target[static_cast<std::size_t>(j)] - energy) * span;
     }
     return cost;
   }
@@ -730,13 +777,12 @@ IntensityFollowing intensity_following(const BeatGraph& graph, const MusicBeats&
   const std::vector<double> strength_q = quantiles(music.strength);
   const std::size_t sections = music.sections.size();
   std::vector<int> section_of(music.beat_times_s.size(), -1);
-  out.section_strength.assign(sections, 0.0);
+  out.section_strength = section_strengths(music, strength_q);
+  out.section_target = section_targets(out.section_strength);
   for (std::size_t i = 0; i < sections; ++i) {
     const MusicSection& sec = music.sections[i];
-    for (int b = sec.first_beat; b < sec.first_beat + sec.beat_count && b < static_cast<int>(section_of.size()); ++b) {
+    for (int b = sec.first_beat; b < sec.first_beat + sec.beat_count && b < static_cast<int>(section_of.size()); ++b)
       section_of[static_cast<std::size_t>(b)] = static_cast<int>(i);
-      out.section_strength[i] += strength_q[static_cast<std::size_t>(b)] / sec.beat_count;
-    }
   }
   std::vector<double> energy_sum(sections, 0.0), beats_sum(sections, 0.0), step_music, step_energy;
   for (const PlanSegment& seg : plan.segments) {
@@ -756,6 +802,13 @@ IntensityFollowing intensity_following(const BeatGraph& graph, const MusicBeats&
   if (step_music.size() >= 3) out.step_rank_correlation = rank_correlation(step_music, step_energy);
   for (std::size_t i = 0; i < sections; ++i)
     out.section_energy.push_back(beats_sum[i] > 0.0 ? energy_sum[i] / beats_sum[i] : std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t a = 0; a < sections; ++a)
+    for (std::size_t b = a + 1; b < sections; ++b) {
+      const double ds = out.section_strength[b] - out.section_strength[a], de = out.section_energy[b] - out.section_energy[a];
+      if (ds == 0.0 || !std::isfinite(de)) continue;
+      ++out.section_pairs;
+      out.section_pairs_ordered += (ds > 0.0) == (de > 0.0) && de != 0.0 ? 1 : 0;
+    }
   return out;
 }
 

@@ -32,6 +32,15 @@
 //   intensity   intensity_weight * |q_music - q_motion| per music beat interval: quantiles (ranks in
 //               [0, 1]) of the music's onset strength at the beat and of the motion energy of the source
 //               interval, so loud beats get energetic motion whatever the units;
+//   section intensity  section_intensity_weight * |t - q_motion| per music beat interval, t the target
+//               of the section the interval starts in: the rank of the section's loudness (the mean
+//               strength quantile of its beats) among the song's sections, scaled to [0, 1] (ties share
+//               their mean rank), so the loudest section asks for the most energetic material and the
+//               quietest for the calmest. The per-beat intensity term follows beats inside a section; this
+//               one the sections' order, which the per-beat term leaves to chance when the sections differ
+//               little in mean strength against the spread of strengths inside each. Off (no cost) with
+//               fewer than 2 sections, no strengths, or sections of equal loudness. Depends on the music
+//               beat and the step only, so the Viterbi stays exact;
 //   repetition  jumping back into the segment being played (or to its own next beats) is forbidden (no
 //               segment twice in a row), segments shorter than min_segment_beats are not ended, and
 //               jumping into a beat range used by one of the last `history_segments` segments of the path
@@ -95,6 +104,8 @@ struct MusicBeats {
 
 // The default variety weight (see PlanOptions::variety), shared by the CLI's default.
 inline constexpr double kDefaultVariety = 1.0;
+// The default section intensity weight (PlanOptions::section_intensity_weight), shared by the CLI's default.
+inline constexpr double kDefaultSectionIntensity = 0.0;
 
 struct PlanOptions {
   double max_speed_change = 0.25;   // speed ratio within [1 / (1 + x), 1 + x], x in (0, 1]
@@ -113,6 +124,9 @@ struct PlanOptions {
                                        // about as rarely, so it costs that share of a certain miss
                                        // (= skipped_beat_penalty)
   double intensity_weight = 0.3;    // per unit of quantile difference per beat interval
+  double section_intensity_weight = kDefaultSectionIntensity;  // per unit of difference from the section's
+                                    // energy target per beat interval (see "section intensity"), >= 0;
+                                    // chosen on measurements: docs/dance-synthesis.md ("Intensity per section")
   double reuse_penalty = 0.6;       // per jump into recently used material
   int history_segments = 16;        // how far back reuse is checked, segments
   int min_segment_beats = 1;        // shortest segment, music beat intervals, >= 1
@@ -232,6 +246,12 @@ struct IntensityFollowing {
   std::vector<double> section_strength;  // per MusicBeats section: mean strength quantile of its beats
   std::vector<double> section_energy;    // per section: mean energy quantile played over its beat intervals
                                          // (weighted by music beats; NaN where no step starts in it)
+  std::vector<double> section_target;    // per section: the energy target of the section intensity term
+                                         // (empty where the term is off: see "section intensity")
+  // Pairs of sections of different mean strength, both with played material, and those of them whose
+  // louder section played the more energetic material.
+  int section_pairs = 0;
+  int section_pairs_ordered = 0;
 };
 IntensityFollowing intensity_following(const BeatGraph& graph, const MusicBeats& music, const DancePlan& plan);
 

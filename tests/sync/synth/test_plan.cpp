@@ -571,3 +571,122 @@ TEST_CASE("intensity following: per step and per section, from the plan's played
   music.strength.clear();
   CHECK(std::isnan(intensity_following(g, music, follows).step_rank_correlation));
 }
+
+namespace {
+
+// A calm clip (energy quantile 0.1, beat confidence 1) and an energetic one (0.9, confidence 0.9), beats
+// every 0.5 s, with cheap jumps between them at every beat; a song of 8 quiet and 8 loud beats whose
+// strengths alternate inside each section, so the per-beat quantiles of the two sections overlap.
+BeatGraph calm_and_energetic_clips() {
+  std::vector<double> beats;
+  for (int i = 0; i < 18; ++i) beats.push_back(0.5 * i);
+  std::vector<std::tuple<int, int, double>> jumps;
+  for (int b = 0; b < 18; ++b) {
+    jumps.emplace_back(b, 18 + b, 0.05);
+    jumps.emplace_back(18 + b, b, 0.05);
+  }
+  BeatGraph g = tiny_graph({beats, beats}, {std::vector<double>(18, 0.1), std::vector<double>(18, 0.9)}, jumps);
+  g.clip_confidence = {1.0, 0.9};
+  return g;
+}
+
+MusicBeats quiet_then_loud_song() {
+  MusicBeats music;
+  for (int j = 0; j < 17; ++j) {
+    music.beat_times_s.push_back(0.5 * j);
+    const double accent = j % 2 == 0 ? 0.4 : 0.0;
+    music.strength.push_back(j < 8 ? 0.3 + accent : 0.35 + accent);
+  }
+  music.duration_s = 8.2;
+  music.sections = {{0, 8, -1}, {8, 9, -1}};
+  return music;
+}
+
+// Share of the music beat intervals of [first, last) played from `clip`.
+double clip_share(const DancePlan& plan, int clip, int first, int last) {
+  int beats = 0;
+  for (const PlanSegment& seg : plan.segments)
+    for (std::size_t k = 0; k + 1 < seg.music_beats.size(); ++k)
+      if (seg.clip == clip && seg.music_beats[k] >= first && seg.music_beats[k] < last)
+        beats += seg.music_beats[k + 1] - seg.music_beats[k];
+  return static_cast<double>(beats) / (last - first);
+}
+
+}  // namespace
+
+TEST_CASE("section intensity: the loud section dances the energetic clip, the quiet one the calm clip",
+          "[sync][plan][intensity]") {
+  const BeatGraph g = calm_and_energetic_clips();
+  const MusicBeats music = quiet_then_loud_song();
+  for (const bool exact : {true, false}) {
+    INFO((exact ? "exact options" : "default options (variety on)"));
+    PlanOptions off = exact ? exact_options() : PlanOptions{};
+    off.section_intensity_weight = 0.0;
+    // Without the term the per-beat intensity term cannot tell the sections apart and the clearer calm
+    // clip plays throughout: the loud section is not the more energetic one. (With variety on, the calm
+    // clip's budget of half the song makes the plan change clip somewhere either way.)
+    const DancePlan flat = plan_dance(g, music, off);
+    const IntensityFollowing f = intensity_following(g, music, flat);
+    REQUIRE(f.section_pairs == 1);
+    if (exact) {
+      CHECK(f.section_pairs_ordered == 0);
+      CHECK(clip_share(flat, 1, 8, 16) < 0.5);
+    }
+    PlanOptions on = off;
+    on.section_intensity_weight = 1.0;
+    const DancePlan plan = plan_dance(g, music, on);
+    const IntensityFollowing i = intensity_following(g, music, plan);
+    REQUIRE(i.section_target.size() == 2);
+    CHECK(i.section_target[0] == 0.0);
+    CHECK(i.section_target[1] == 1.0);
+    CHECK(i.section_pairs_ordered == 1);
+    CHECK(clip_share(plan, 0, 0, 8) >= 0.75);
+    CHECK(clip_share(plan, 1, 8, 16) >= 0.75);
+  }
+}
+
+TEST_CASE("section intensity: still the exact optimum; off with one section or sections equally loud",
+          "[sync][plan][intensity]") {
+  const BeatGraph g = hand_made_graph();
+  MusicBeats music = hand_made_music();
+  music.sections = {{0, 4, -1}, {4, 3, -1}};
+  for (double weight : {0.5, 2.0}) {
+    PlanOptions options = exact_options();
+    options.section_intensity_weight = weight;
+    const DancePlan plan = plan_dance(g, music, options);
+    INFO("section intensity weight " << weight);
+    REQUIRE(plan.total_cost == Approx(brute_force_minimum(g, music, options)).margin(1e-9));
+    REQUIRE(plan_cost(g, music, plan, options) == Approx(plan.total_cost).margin(1e-9));
+  }
+  // Targets by rank of loudness: three sections, the middle one loudest, the first quietest.
+  MusicBeats three = quiet_then_loud_song();
+  three.strength = {0.1, 0.1, 0.2, 0.2, 0.9, 0.9, 1.0, 1.0, 0.5, 0.5, 0.6, 0.6, 0.5, 0.5, 0.6, 0.6, 0.5};
+  three.sections = {{0, 4, -1}, {4, 4, -1}, {8, 9, -1}};
+  DancePlan any;
+  any.segments = {{0, {0, 16}, {0, 16}, {}}};
+  const IntensityFollowing t = intensity_following(calm_and_energetic_clips(), three, any);
+  REQUIRE(t.section_target.size() == 3);
+  CHECK(t.section_target[0] == 0.0);
+  CHECK(t.section_target[1] == 1.0);
+  CHECK(t.section_target[2] == 0.5);
+  // One section, or sections of equal loudness: no target, the same plan as without the term.
+  const BeatGraph two = calm_and_energetic_clips();
+  MusicBeats one = quiet_then_loud_song();
+  one.sections = {{0, 17, -1}};
+  MusicBeats equal = quiet_then_loud_song();
+  for (std::size_t j = 0; j < equal.strength.size(); ++j) equal.strength[j] = j % 2 == 0 ? 0.7 : 0.3;
+  equal.sections = {{0, 8, -1}, {8, 8, -1}};
+  for (const MusicBeats* m : {&one, &equal}) {
+    CHECK(intensity_following(two, *m, any).section_target.empty());
+    PlanOptions off = exact_options(), on = exact_options();
+    off.section_intensity_weight = 0.0;
+    on.section_intensity_weight = 5.0;
+    const DancePlan a = plan_dance(two, *m, off), b = plan_dance(two, *m, on);
+    CHECK(a.total_cost == b.total_cost);
+    REQUIRE(a.segments.size() == b.segments.size());
+    for (std::size_t k = 0; k < a.segments.size(); ++k) {
+      CHECK(a.segments[k].clip == b.segments[k].clip);
+      CHECK(a.segments[k].source_beats == b.segments[k].source_beats);
+    }
+  }
+}
