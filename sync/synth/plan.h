@@ -105,7 +105,7 @@ struct MusicBeats {
 // The default variety weight (see PlanOptions::variety), shared by the CLI's default.
 inline constexpr double kDefaultVariety = 1.0;
 // The default section intensity weight (PlanOptions::section_intensity_weight), shared by the CLI's default.
-inline constexpr double kDefaultSectionIntensity = 0.0;
+inline constexpr double kDefaultSectionIntensity = 1.2;
 
 struct PlanOptions {
   double max_speed_change = 0.25;   // speed ratio within [1 / (1 + x), 1 + x], x in (0, 1]
