@@ -5,7 +5,8 @@
 # re-detected motion beat within +-70 ms), chance, variety figures, junctions and those on bar / section
 # starts, repeats danced again, the music's duration (s), the clips and source seconds in the speed band
 # and the variety weight they gave (plan.h band_material), the intensity step rank correlation, and per
-# section "strength:energy" quantiles joined by ";". Used for the tables of docs/dance-synthesis.md.
+# section "strength:energy" quantiles joined by ";", and the section pairs whose louder section played the
+# more energetic material, "ordered/pairs" (plan.h intensity_following). Used for the tables of docs/dance-synthesis.md.
 #   scripts/sweep_dance.sh CADENCE DB_DIR OUT_DIR "--option" "v1 v2 ..." "extra args" SONG_DIR...
 set -euo pipefail
 exe=$1 db=$2 out=$3 option=$4 values=$5 extra=$6
@@ -32,7 +33,8 @@ print("\t".join(str(x) for x in [sys.argv[4], name, h & 1, sys.argv[3], round(a[
       round(p["music"]["duration_s"], 2), v.get("clips_in_band"), round(v.get("source_s_in_band", 0), 2), round(v.get("variety_weight", 0), 3),
       p["intensity"]["step_rank_correlation"],
       ";".join("%.3f:%s" % (s["strength_quantile"], "nan" if s["energy_quantile"] is None else "%.3f" % s["energy_quantile"])
-               for s in p["intensity"]["sections"])]))
+               for s in p["intensity"]["sections"]),
+      "%s/%s" % (p["intensity"].get("section_pairs_ordered"), p["intensity"].get("section_pairs"))]))
 PY
     done
   done
