@@ -90,6 +90,13 @@ double brute_force_minimum(const BeatGraph& g, const MusicBeats& music, const Pl
   return best;
 }
 
+// The planner's plan costs the brute-force minimum, and plan_cost agrees with what the planner paid.
+void require_exact_optimum(const BeatGraph& g, const MusicBeats& music, const PlanOptions& options) {
+  const DancePlan plan = plan_dance(g, music, options);
+  REQUIRE(plan.total_cost == Approx(brute_force_minimum(g, music, options)).margin(1e-9));
+  REQUIRE(plan_cost(g, music, plan, options) == Approx(plan.total_cost).margin(1e-9));
+}
+
 // Clip 0 at the music's tempo, clip 1 a little slow, clip 2 at double tempo; 7 music beats.
 BeatGraph hand_made_graph() {
   return tiny_graph(
@@ -424,10 +431,8 @@ TEST_CASE("structure term: still the exact optimum, and junctions move onto bar 
   for (double weight : {0.2, 1.0}) {
     PlanOptions options = exact_options();
     options.junction_weight = weight;
-    const DancePlan plan = plan_dance(g, music, options);
     INFO("junction weight " << weight);
-    REQUIRE(plan.total_cost == Approx(brute_force_minimum(g, music, options)).margin(1e-9));
-    REQUIRE(plan_cost(g, music, plan, options) == Approx(plan.total_cost).margin(1e-9));
+    require_exact_optimum(g, music, options);
   }
   // On a larger graph a heavy weight leaves no junction off a bar start that a light one had.
   const BeatGraph big = random_graph(5, 24, 5, 11);
@@ -653,10 +658,8 @@ TEST_CASE("section intensity: still the exact optimum; off with one section or s
   for (double weight : {0.5, 2.0}) {
     PlanOptions options = exact_options();
     options.section_intensity_weight = weight;
-    const DancePlan plan = plan_dance(g, music, options);
     INFO("section intensity weight " << weight);
-    REQUIRE(plan.total_cost == Approx(brute_force_minimum(g, music, options)).margin(1e-9));
-    REQUIRE(plan_cost(g, music, plan, options) == Approx(plan.total_cost).margin(1e-9));
+    require_exact_optimum(g, music, options);
   }
   // Targets by rank of loudness: three sections, the middle one loudest, the first quietest.
   MusicBeats three = quiet_then_loud_song();
