@@ -50,12 +50,18 @@ TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of 
   std::ifstream in(dir / "d.plan.json");
   const nlohmann::json plan = nlohmann::json::parse(in);
 
-  // The knot played at each music beat: (clip, source beat), the later segment's at a junction.
-  std::map<int, std::pair<std::string, int>> knot;
+  // The knots at each music beat: (clip, source beat) the path arrives on (the earlier segment's at a
+  // junction) and leaves from (the later segment's).
+  std::map<int, std::pair<std::string, int>> arrive, leave;
+  bool first_segment = true;
   for (const nlohmann::json& seg : plan["segments"]) {
     const std::vector<int> music = seg["music_beats"].get<std::vector<int>>();
     const std::vector<int> source = seg["source_beats"].get<std::vector<int>>();
-    for (std::size_t n = 0; n < music.size(); ++n) knot[music[n]] = {seg["clip"].get<std::string>(), source[n]};
+    for (std::size_t n = 0; n < music.size(); ++n) {
+      if (n > 0 || first_segment) arrive[music[n]] = {seg["clip"].get<std::string>(), source[n]};
+      if (n + 1 < music.size()) leave[music[n]] = {seg["clip"].get<std::string>(), source[n]};
+    }
+    first_segment = false;
   }
   int copies = 0;
   for (const nlohmann::json& sec : plan["music"]["sections"]) {
@@ -67,15 +73,19 @@ TEST_CASE("cadence dance --repeat-sections: a repeated part dances the knots of 
     INFO("repeat from beat " << first << " of beat " << source_first << ", " << beats << " beats");
     CHECK(beats >= 8);  // most of a 24-beat part
     int compared = 0;
-    // Past the first copied knot (which a jump may reach), every knot of the first occurrence is danced again.
-    for (int k = 1; k <= beats; ++k) {
-      const auto original = knot.find(source_first + k);
-      if (original == knot.end()) continue;
-      const auto repeat = knot.find(first + k);
-      REQUIRE(repeat != knot.end());
-      CHECK(repeat->second == original->second);
-      ++compared;
-    }
+    // Past the first copied knot (which a jump may reach), every knot of the first occurrence is danced
+    // again: arrived on up to the last copied beat, left from before it (after the last copied beat the
+    // path is free again, so a junction there may leave elsewhere).
+    for (int k = 1; k <= beats; ++k)
+      for (auto* knots : {&arrive, &leave}) {
+        if (knots == &leave && k == beats) continue;
+        const auto original = knots->find(source_first + k);
+        if (original == knots->end()) continue;
+        const auto repeat = knots->find(first + k);
+        REQUIRE(repeat != knots->end());
+        CHECK(repeat->second == original->second);
+        ++compared;
+      }
     CHECK(compared >= beats / 2);
     ++copies;
   }
