@@ -65,6 +65,18 @@ std::string skeleton_signature(const Skeleton& skeleton) {
   return hash_string("fnv1a64", hash);
 }
 
+json contacts_to_json(const ClipContacts& c) {
+  json feet = json::array();
+  for (const FootContacts& foot : c.feet) {
+    json intervals = json::array();
+    for (const ContactInterval& i : foot.contacts) intervals.push_back({i.first_frame, i.last_frame});
+    const LegChain& leg = foot.leg;
+    feet.push_back({{"ankle", leg.name}, {"points", {leg.hip, leg.knee, leg.ankle, leg.toe_point}}, {"intervals", std::move(intervals)}});
+  }
+  return {{"up", axis_name(c.up)}, {"metres_per_unit", c.metres_per_unit}, {"ground_height", c.ground_height},
+          {"feet", std::move(feet)}};
+}
+
 json clip_to_json(const ClipAnnotation& c) {
   json j;
   j["path"] = c.path;
@@ -98,6 +110,7 @@ json clip_to_json(const ClipAnnotation& c) {
                         {"confidence", s.confidence}});
   j["sections"] = std::move(sections);
   j["energy_per_beat"] = b.energy_per_beat;
+  if (c.contacts) j["contacts"] = contacts_to_json(*c.contacts);
   return j;
 }
 
@@ -150,6 +163,48 @@ struct Reader {
   }
 };
 
+ClipContacts contacts_from_json(const json& j, const Reader& r, const std::string& where, const ClipAnnotation& clip) {
+  ClipContacts c;
+  const std::string up = r.string(j, "up", where);
+  if (up != "X" && up != "Y" && up != "Z") r.fail(where + ".up", "expected \"X\", \"Y\" or \"Z\"");
+  c.up = static_cast<Axis>(up[0] - 'X');
+  c.metres_per_unit = r.number(j, "metres_per_unit", where);
+  c.ground_height = r.number(j, "ground_height", where);
+  c.frame_count = clip.frames;
+  const json& feet = r.field(j, "feet", where);
+  if (!feet.is_array()) r.fail(where + ".feet", "expected an array");
+  for (std::size_t k = 0; k < feet.size(); ++k) {
+    const std::string at = where + ".feet[" + std::to_string(k) + "]";
+    FootContacts foot;
+    foot.leg.name = r.string(feet[k], "ankle", at);
+    const std::vector<int> points = r.array<int>(feet[k], "points", at);
+    if (points.size() != 4) r.fail(at + ".points", "expected [hip, knee, ankle, toe_point]");
+    for (std::size_t p = 0; p < 3; ++p)
+      if (points[p] < 0 || points[p] >= static_cast<int>(clip.joint_names.size()))
+        r.fail(at + ".points", "joint " + std::to_string(points[p]) + " outside the skeleton");
+    if (points[3] < 0) r.fail(at + ".points", "toe point " + std::to_string(points[3]) + " is negative");
+    foot.leg.hip = points[0];
+    foot.leg.knee = points[1];
+    foot.leg.ankle = points[2];
+    foot.leg.toe_point = points[3];
+    const json& intervals = r.field(feet[k], "intervals", at);
+    if (!intervals.is_array()) r.fail(at + ".intervals", "expected an array");
+    for (std::size_t i = 0; i < intervals.size(); ++i) {
+      const json& v = intervals[i];
+      const std::string vi = at + ".intervals[" + std::to_string(i) + "]";
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
+        r.fail(vi, "expected [first_frame, last_frame]");
+      const ContactInterval interval{v[0].get<int>(), v[1].get<int>()};
+      const int previous_last = foot.contacts.empty() ? -1 : foot.contacts.back().last_frame;
+      if (interval.first_frame <= previous_last || interval.last_frame < interval.first_frame || interval.last_frame >= clip.frames)
+        r.fail(vi, "expected increasing, disjoint frames within the clip's " + std::to_string(clip.frames));
+      foot.contacts.push_back(interval);
+    }
+    c.feet.push_back(std::move(foot));
+  }
+  return c;
+}
+
 ClipAnnotation clip_from_json(const json& j, const Reader& r, const std::string& where) {
   ClipAnnotation c;
   c.path = r.string(j, "path", where);
@@ -191,6 +246,7 @@ ClipAnnotation clip_from_json(const json& j, const Reader& r, const std::string&
                           r.number(sections[i], "tempo_bpm", at), r.number(sections[i], "confidence", at)});
   }
   b.energy_per_beat = r.array<double>(j, "energy_per_beat", where);
+  if (const auto it = j.find("contacts"); it != j.end()) c.contacts = contacts_from_json(*it, r, where + ".contacts", c);
   return c;
 }
 
@@ -340,9 +396,9 @@ MotionIndex index_from_json(const std::string& text, const std::string& name) {
   if (r.string(j, "schema", "index") != kSchemaName)
     r.fail("index.schema", std::string("expected \"") + kSchemaName + "\"");
   index.schema_version = static_cast<int>(r.integer(j, "schema_version", "index"));
-  if (index.schema_version != kIndexSchemaVersion)
-    r.fail("index.schema_version", "unsupported version " + std::to_string(index.schema_version) +
-                                       " (this build reads " + std::to_string(kIndexSchemaVersion) + ")");
+  if (index.schema_version < kOldestReadIndexSchemaVersion || index.schema_version > kIndexSchemaVersion)
+    r.fail("index.schema_version", "unsupported version " + std::to_string(index.schema_version) + " (this build reads " +
+                                       std::to_string(kOldestReadIndexSchemaVersion) + "-" + std::to_string(kIndexSchemaVersion) + ")");
   const json& options = r.field(j, "options", "index");
   const std::string method = r.string(options, "method", "index.options");
   if (!parse_beat_method(method, index.method)) r.fail("index.options.method", "unknown method \"" + method + "\"");
@@ -379,6 +435,10 @@ ClipAnnotation annotate_text(std::string_view text, const std::string& name, con
   try {
     const Motion motion = parse_bvh(text, name);
     clip = describe_clip(motion, detect_motion_beats(motion, options));
+    try {
+      clip.contacts = detect_contacts(motion);
+    } catch (const ParameterError&) {  // a leg of zero length: no scale, contacts unknown
+    }
   } catch (const Error& e) {  // also ParameterError from the clip's data (e.g. FK overflowing to Inf)
     clip = ClipAnnotation{};
     clip.error = e.what();
@@ -439,7 +499,7 @@ AnnotateResult annotate_directory(const std::filesystem::path& directory, const 
                      [&](std::size_t a, std::size_t b) { return files[a].size_bytes > files[b].size_bytes; });
 
   const MotionIndex* previous = options.previous;
-  const bool same_options = previous && previous->method == options.beats.method &&
+  const bool same_options = previous && previous->schema_version == kIndexSchemaVersion && previous->method == options.beats.method &&
                             previous->window_s == options.beats.window_s && previous->points == options.beats.points;
   // Streaming: a clip taken may run at most kWindow clips ahead of the next one to hand over, so at most
   // kWindow finished clips wait in memory whatever the number of files.

@@ -1,8 +1,8 @@
 // The motion database index: every *.bvh below a directory annotated with its motion beats
 // (motion/motion_beats.h), stored as JSON. Written by `cadence annotate`, read by the synthesizer.
 //
-// JSON schema (schema_version 3), units in key names:
-//   { "schema": "cadence-motion-index", "schema_version": 3,
+// JSON schema (schema_version 4), units in key names:
+//   { "schema": "cadence-motion-index", "schema_version": 4,
 //     "options": { "method": "stpca", "window_s": 0,        0: the automatic window (motion_beats.h)
 //                  "points": "joints" },                    or "roles" (MotionBeatOptions::points)
 //     "clips": [ { "path": "salsa/60_01.bvh",            relative to the indexed directory, '/' separators
@@ -15,7 +15,14 @@
 //                  "component": 1, "window_s": 1.02,        the ST-PCA window used (median over frames)
 //                  "beat_frames": [...], "beat_times_s": [...], "coarse_beat_frames": [...],
 //                  "sections": [ { "start_s", "end_s", "tempo_bpm", "confidence" } ],
-//                  "energy_per_beat": [...] } ],             clips sorted by path
+//                  "energy_per_beat": [...],
+//                  "contacts": {                           foot contacts (motion/contacts.h detect_contacts);
+//                    "up": "Y", "metres_per_unit": 1.02,    absent when the rig's legs gave none (zero-length leg)
+//                    "ground_height": 0.01,                 file units, along up
+//                    "feet": [ { "ankle": "LeftFoot",       one per leg (find_legs order)
+//                                "points": [hip, knee, ankle, toe_point],   forward_kinematics point indices
+//                                "intervals": [[first_frame, last_frame], ...] } ] } } ],   inclusive frames
+//                                                          clips sorted by path
 //     "shard": { "index": 0, "count": 4, "directory": "/data/mocap" } }   only in a shard's part (ShardInfo)
 #pragma once
 
@@ -23,16 +30,21 @@
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "motion/contacts.h"
 #include "motion/motion_beats.h"
 
 namespace cadence::motion {
 
-// The index's schema version (its history: CHANGELOG.md). An index of another version is not read (the CLI then annotates every clip again).
-constexpr int kIndexSchemaVersion = 3;
+// The index's schema version (its history: CHANGELOG.md). An index of another version is not read (the
+// CLI then annotates every clip again), except version 3, the same without "contacts": it is read (its
+// clips' contacts unknown) and its clips are annotated again rather than re-used.
+constexpr int kIndexSchemaVersion = 4;
+constexpr int kOldestReadIndexSchemaVersion = 3;
 
 struct ClipAnnotation {
   std::string path;                      // relative to the indexed directory, '/' separators
@@ -48,6 +60,8 @@ struct ClipAnnotation {
   double duration_s = 0.0;
   MotionBeats beats;                     // everything but the per-frame `curve` and `frame_windows_s`
                                          // (left empty, as in the index)
+  std::optional<ClipContacts> contacts;  // detect_contacts of the clip; unknown in a version 3 index or
+                                         // when its legs gave none
 };
 
 // A part of an index made by one shard of a job array: the clips whose path falls in shard `index` of
@@ -92,8 +106,9 @@ MotionIndex index_from_json(const std::string& text, const std::string& name);
 MotionIndex load_index(const std::filesystem::path& path);
 void save_index(const MotionIndex& index, const std::filesystem::path& path);
 
-// Annotates one clip already in memory (`text`, the file's bytes); read errors are the caller's.
-// Parse and beat errors are caught into ClipAnnotation::error; path/size/mtime are left to the caller.
+// Annotates one clip already in memory (`text`, the file's bytes): beats and foot contacts; read errors
+// are the caller's. Parse and beat errors are caught into ClipAnnotation::error (a ParameterError of the
+// contacts leaves them unknown); path/size/mtime are left to the caller.
 // Throws ParameterError only for bad options.
 ClipAnnotation annotate_text(std::string_view text, const std::string& name, const MotionBeatOptions& options);
 
@@ -135,7 +150,7 @@ struct AnnotateResult {
 };
 
 // Annotates every *.bvh (case-insensitive extension) below `directory`, in parallel. A clip in
-// `previous` with the same path, size and mtime (and the same method, window and points) is re-used without
+// `previous` (of this schema version) with the same path, size and mtime (and the same method, window and points) is re-used without
 // reading the file; one whose bytes hash the same is re-used after reading. A file that fails keeps its
 // error in the index; the others are still annotated. Files are handed to the threads largest first,
 // so the threads finish together (in path order with on_clip). With shard_count > 0 only the shard's

@@ -166,8 +166,61 @@ ClipContacts detect_contacts(const Motion& motion, const ContactOptions& options
   out.up = guess_world_up_axis(motion);
   out.frame_count = motion.frame_count();
   if (legs.empty()) return out;
-  return detect_contacts(forward_kinematics(motion), motion.frame_time_s, legs, out.up,
-                         metres_per_unit(motion.skeleton, legs), options);
+  const LegChainPoints chains = leg_chain_points(motion, legs);
+  out = detect_contacts(chains.points, motion.frame_time_s, chains.legs, out.up, metres_per_unit(motion.skeleton, legs),
+                        options);
+  for (std::size_t i = 0; i < legs.size(); ++i) out.feet[i].leg = legs[i];
+  return out;
+}
+
+LegChainPoints leg_chain_points(const Motion& motion, const std::vector<LegChain>& legs) {
+  const Skeleton& skeleton = motion.skeleton;
+  const int joints = skeleton.joint_count();
+  // The joints on the way from the root to each leg's toe point (its parent when the toe is an End Site).
+  std::vector<int> kept_index(static_cast<std::size_t>(joints), -1);
+  for (const LegChain& leg : legs) {
+    const int lowest = leg.toe_point < joints ? leg.toe_point
+                                              : skeleton.end_sites.at(static_cast<std::size_t>(leg.toe_point - joints)).parent;
+    for (int j = lowest; j >= 0; j = skeleton.parents[static_cast<std::size_t>(j)]) kept_index[static_cast<std::size_t>(j)] = 0;
+  }
+  Skeleton chain;
+  std::vector<int> columns;  // the source column of each of chain's channels
+  for (int j = 0; j < joints; ++j) {
+    const auto i = static_cast<std::size_t>(j);
+    if (kept_index[i] < 0) continue;
+    kept_index[i] = chain.joint_count();
+    chain.names.push_back(skeleton.names[i]);
+    const int parent = skeleton.parents[i];
+    chain.parents.push_back(parent < 0 ? -1 : kept_index[static_cast<std::size_t>(parent)]);
+    chain.offsets.push_back(skeleton.offsets[i]);
+    chain.channels.push_back(skeleton.channels[i]);
+    for (std::size_t c = 0; c < skeleton.channels[i].size(); ++c) columns.push_back(skeleton.first_channel[i] + static_cast<int>(c));
+  }
+  LegChainPoints out;
+  for (const LegChain& leg : legs) {
+    LegChain mapped = leg;
+    mapped.hip = kept_index[static_cast<std::size_t>(leg.hip)];
+    mapped.knee = kept_index[static_cast<std::size_t>(leg.knee)];
+    mapped.ankle = kept_index[static_cast<std::size_t>(leg.ankle)];
+    if (leg.toe_point < joints) {
+      mapped.toe_point = kept_index[static_cast<std::size_t>(leg.toe_point)];
+    } else {
+      const EndSite& site = skeleton.end_sites[static_cast<std::size_t>(leg.toe_point - joints)];
+      chain.end_sites.push_back({kept_index[static_cast<std::size_t>(site.parent)], site.offset});
+      mapped.toe_point = -static_cast<int>(chain.end_sites.size());  // End Site k - 1, set once joints are known
+    }
+    out.legs.push_back(std::move(mapped));
+  }
+  for (LegChain& leg : out.legs)
+    if (leg.toe_point < 0) leg.toe_point = chain.joint_count() - leg.toe_point - 1;
+  index_channels(chain);
+  Motion sub;
+  sub.skeleton = std::move(chain);
+  sub.frame_time_s = motion.frame_time_s;
+  sub.channels.resize(motion.frame_count(), static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t c = 0; c < columns.size(); ++c) sub.channels.col(static_cast<Eigen::Index>(c)) = motion.channels.col(columns[c]);
+  out.points = forward_kinematics(sub);
+  return out;
 }
 
 ClipContacts detect_contacts(const PointMatrix& points, double frame_time_s, const std::vector<LegChain>& legs,

@@ -104,8 +104,21 @@ double clip_ground_height(const PointMatrix& points, const std::vector<LegChain>
                           double floor_percentile = ContactOptions{}.floor_percentile);
 
 // Contacts of a clip: its legs (find_legs), up axis (guess_world_up_axis), scale (metres_per_unit) and
-// world positions. A rig without legs gives no feet. Throws ParameterError for bad options.
+// world positions. A rig without legs gives no feet. The positions are those of the legs' chains alone
+// (leg_chain_points), the same values as a full forward_kinematics gives them. Throws ParameterError for
+// bad options.
 ClipContacts detect_contacts(const Motion& motion, const ContactOptions& options = {});
+
+// World positions of the joints from the root down to each leg's ankle and toe point (the toe End Site
+// included when it is one) and nothing else: the motion on the skeleton of those joints (their order,
+// offsets and channels kept; the toe End Sites only) through forward_kinematics, and the legs re-indexed
+// onto its points. Per point the same arithmetic as forward_kinematics of the whole motion, so the same
+// values, at the cost of the chains' joints only. Legs must index joints / End Sites of motion.skeleton.
+struct LegChainPoints {
+  PointMatrix points;              // frames x 3 * (chain joints + toe End Sites), file units
+  std::vector<LegChain> legs;      // the legs with hip, knee, ankle and toe_point indexing `points`
+};
+LegChainPoints leg_chain_points(const Motion& motion, const std::vector<LegChain>& legs);
 
 // The same from precomputed positions: points as forward_kinematics returns them with End Sites
 // (frames x 3 * points, file units), frame_time_s > 0, metres_per_unit > 0, every leg's points inside

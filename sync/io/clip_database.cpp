@@ -30,6 +30,7 @@ ClipDatabase load_clip_database(const std::filesystem::path& directory, const mo
     if (beat_times == clip.beats.beat_times_s) in.energy_per_beat = clip.beats.energy_per_beat;
     in.beat_times_s = std::move(beat_times);
     in.beat_confidence = std::clamp(clip.beats.confidence, 0.0, 1.0);
+    in.contacts = clip.contacts;
     inputs.push_back(std::move(in));
   }
   ClipDatabase db = select_usable_clips(std::move(inputs), rig, joint_map);

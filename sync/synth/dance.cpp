@@ -118,6 +118,7 @@ ClipDatabase select_usable_clips(std::vector<ClipInput> inputs, const motion::Mo
     clip.beat_confidence = in.beat_confidence;
     clip.source_rig = static_cast<int>(rig_it - rig_keys.begin());
     clip.retargeted = retargeted;
+    if (!retargeted) clip.contacts = std::move(in.contacts);
     if (clip.energy_per_beat.size() + 1 != clip.beat_times_s.size()) clip.energy_per_beat = compute_beat_energy(clip);
     db.clips.push_back(std::move(clip));
   }

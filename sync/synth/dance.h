@@ -19,9 +19,11 @@
 // ratio is kept, with a warning).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "motion/contacts.h"
 #include "motion/motion.h"
 #include "sync/eval/variety.h"
 #include "sync/synth/plan.h"
@@ -38,6 +40,7 @@ struct ClipInput {
   std::vector<double> beat_times_s;     // motion beats (the motion's real accents), s
   std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values, or empty
   double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
+  std::optional<motion::ClipContacts> contacts = std::nullopt;  // its foot contacts when known (the index's), else empty
 };
 
 struct ClipDatabase {

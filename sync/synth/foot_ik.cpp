@@ -18,6 +18,9 @@ namespace {
 // Two places of one foot closer than this on the ground are the same place, m.
 constexpr double kFeetAgree_m = 0.01;
 
+// Two scales within this relative difference are one (the same leg lengths, written and read back).
+constexpr double kSameScale = 1e-9;
+
 // The two legs of the output rig, or none when it does not have two that the IK can move.
 std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
   std::vector<motion::LegChain> legs = motion::find_legs(skeleton);
@@ -89,6 +92,34 @@ HeldRuns held_runs(const std::vector<char>& down, const std::vector<int>& carrie
 
 }  // namespace
 
+bool stored_contacts_apply(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                           double metres_per_unit) {
+  if (!clip.contacts) return false;
+  const motion::ClipContacts& c = *clip.contacts;
+  if (clip.retargeted || c.up != up || c.frame_count != clip.motion.frame_count() || c.feet.size() != legs.size() ||
+      std::abs(c.metres_per_unit - metres_per_unit) > kSameScale * metres_per_unit)
+    return false;
+  for (std::size_t k = 0; k < legs.size(); ++k)
+    if (c.feet[k].leg.name != legs[k].name) return false;
+  return true;
+}
+
+ClipContactMasks clip_contact_masks(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                                    double metres_per_unit) {
+  const motion::Motion& m = clip.motion;
+  ClipContactMasks out;
+  out.from_index = stored_contacts_apply(clip, up, legs, metres_per_unit);
+  motion::ClipContacts detected;
+  if (!out.from_index) {
+    const motion::LegChainPoints chains = motion::leg_chain_points(m, legs);
+    detected = motion::detect_contacts(chains.points, m.frame_time_s, chains.legs, up, metres_per_unit);
+  }
+  for (const motion::FootContacts& foot : (out.from_index ? *clip.contacts : detected).feet)
+    out.masks.push_back(motion::contact_mask(foot, m.frame_count()));
+  out.masks.resize(legs.size(), std::vector<char>(static_cast<std::size_t>(m.frame_count()), 0));
+  return out;
+}
+
 DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database, const DancePlan& plan,
                                 const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
                                 const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
@@ -107,15 +138,8 @@ DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase&
   std::map<int, std::vector<std::vector<char>>> masks;
   const auto masks_of = [&](int clip) -> const std::vector<std::vector<char>>& {
     auto it = masks.find(clip);
-    if (it == masks.end()) {
-      const motion::Motion& m = database.clips[static_cast<std::size_t>(clip)].motion;
-      const motion::ClipContacts contacts =
-          motion::detect_contacts(motion::forward_kinematics(m), m.frame_time_s, legs, database.up, scale);
-      std::vector<std::vector<char>> per_leg;
-      for (const motion::FootContacts& foot : contacts.feet) per_leg.push_back(motion::contact_mask(foot, m.frame_count()));
-      per_leg.resize(legs.size(), std::vector<char>(static_cast<std::size_t>(m.frame_count()), 0));
-      it = masks.emplace(clip, std::move(per_leg)).first;
-    }
+    if (it == masks.end())
+      it = masks.emplace(clip, clip_contact_masks(database.clips[static_cast<std::size_t>(clip)], database.up, legs, scale).masks).first;
     return it->second;
   };
   const auto in_contact = [&](std::size_t s, std::size_t leg, int f) {

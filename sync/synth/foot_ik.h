@@ -1,8 +1,9 @@
 // The renderer's last stage: feet in contact in the played material held in world space with leg IK
 // through every blend and time warp. Private to cadence_synth and its tests; not installed.
 //
-// A foot is in contact at an output frame when it is in contact (motion::detect_contacts on the source
-// clip, the frame the segment plays rounded to the clip's nearest frame) in every segment the frame
+// A foot is in contact at an output frame when it is in contact (the clip's contacts from the index, or
+// motion::detect_contacts on it: clip_contact_masks; the frame the segment plays rounded to the clip's
+// nearest frame) in every segment the frame
 // mixes with a weight > 0. During each such run of frames the ankle's goal starts where the output has
 // it at the run's first frame and then moves as the played material moves it: by the mix's weighted
 // per-frame displacement of the contributing segments' own (aligned, time-warped) ankles. So a foot
@@ -39,6 +40,23 @@
 #include "sync/synth/time_warp.h"
 
 namespace cadence::sync {
+
+// Whether a clip's stored contacts (BeatClip::contacts, from the index) are those the dance would detect
+// on it: not retargeted, measured along `up`, over its frames, with the same legs (ankle names, in
+// order) and scale (metres_per_unit of the output rig within 1e-9). Then they are the source clip's own:
+// a clip copied onto the output rig by name is played on the output rig's bone lengths, equal in scale;
+// the glitch repair of its rotations (select_usable_clips) is not seen by them.
+bool stored_contacts_apply(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                           double metres_per_unit);
+
+// Per leg (legs' order), per frame of the clip: in contact. The stored contacts when they apply (from_index),
+// else motion::detect_contacts on the clip's frames along `up` with `legs` and `metres_per_unit`.
+struct ClipContactMasks {
+  std::vector<std::vector<char>> masks;
+  bool from_index = false;
+};
+ClipContactMasks clip_contact_masks(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                                    double metres_per_unit);
 
 // The contact goals of the dance's feet (one FootGoals per leg, frames of `dance`), as above. tracks[i]
 // are segment i's aligned poses from output frame first_frame[i] on. Empty when the rig has no two

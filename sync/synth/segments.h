@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "motion/contacts.h"
 #include "motion/motion.h"
 #include "sync/synth/blend.h"
 
@@ -34,6 +35,8 @@ struct BeatClip {
   double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
   int source_rig = 0;                   // in a ClipDatabase: its source rig (index into ClipDatabase::rigs)
   bool retargeted = false;              // true when motion::retarget put it on the output skeleton
+  std::optional<motion::ClipContacts> contacts = std::nullopt;  // the source clip's foot contacts when known and not
+                                                 // retargeted (ClipInput::contacts), else empty
 };
 
 // True when both skeletons have the same set of joint names.

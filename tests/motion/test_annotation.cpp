@@ -10,11 +10,13 @@
 #include <vector>
 
 #include <catch2/catch.hpp>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
+#include "synthetic_legs.h"
 #include "test_support.h"
 
 using namespace cadence;
@@ -330,4 +332,102 @@ TEST_CASE("streamed annotation hands clips over in path order through a bounded 
   REQUIRE(paths.size() == 151);
   CHECK(std::is_sorted(paths.begin(), paths.end()));
   CHECK(out.str() == index_to_json(whole.index));
+}
+
+namespace {
+
+// The synthetic biped (synthetic_legs.h) at 60 fps, its left leg still (that foot planted all clip long)
+// and its right hip and knee flexing for the first half of every second (that foot planted in the
+// second half: frames 30-60, 90-120, ...).
+Motion stepping_biped(int frames) {
+  Motion m = test::still_clip(test::biped(), frames, 1.0 / 60.0);
+  for (int f = 0; f < frames; ++f) {
+    const double lift = std::max(0.0, std::sin(2.0 * std::numbers::pi * f / 60.0));
+    test::set_rotation(m, f, 5, Eigen::AngleAxisd(-0.6 * lift, Eigen::Vector3d::UnitX()).toRotationMatrix());  // right hip
+    test::set_rotation(m, f, 6, Eigen::AngleAxisd(0.9 * lift, Eigen::Vector3d::UnitX()).toRotationMatrix());   // right knee
+  }
+  return m;
+}
+
+void require_same_contacts(const ClipContacts& a, const ClipContacts& b) {
+  CHECK(a.up == b.up);
+  CHECK(a.metres_per_unit == Approx(b.metres_per_unit).epsilon(1e-12));
+  REQUIRE(a.feet.size() == b.feet.size());
+  for (std::size_t k = 0; k < a.feet.size(); ++k) {
+    CHECK(a.feet[k].leg.name == b.feet[k].leg.name);
+    CHECK(a.feet[k].leg.ankle == b.feet[k].leg.ankle);
+    CHECK(a.feet[k].leg.toe_point == b.feet[k].leg.toe_point);
+    REQUIRE(a.feet[k].contacts.size() == b.feet[k].contacts.size());
+    for (std::size_t c = 0; c < a.feet[k].contacts.size(); ++c) {
+      CHECK(a.feet[k].contacts[c].first_frame == b.feet[k].contacts[c].first_frame);
+      CHECK(a.feet[k].contacts[c].last_frame == b.feet[k].contacts[c].last_frame);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the index carries each clip's foot contacts; a version 3 index loads without them", "[motion][annotation][contacts]") {
+  test::TempDir dir;
+  constexpr int kFrames = 301;
+  write_bvh(stepping_biped(kFrames), dir / "step.bvh");
+  const AnnotateResult result = annotate_directory(dir.path);
+  REQUIRE(result.index.clips.size() == 1);
+  const ClipAnnotation& clip = result.index.clips[0];
+  REQUIRE(clip.error.empty());
+  REQUIRE(clip.contacts.has_value());
+  const ClipContacts& c = *clip.contacts;
+  CHECK(c.up == Axis::Y);
+  CHECK(c.frame_count == kFrames);
+  REQUIRE(c.feet.size() == 2);
+  const FootContacts& left = c.feet[0].leg.name == "lankle" ? c.feet[0] : c.feet[1];
+  const FootContacts& right = c.feet[0].leg.name == "lankle" ? c.feet[1] : c.feet[0];
+  CHECK(right.leg.name == "rankle");
+  // The planted left foot: one contact over the whole clip.
+  REQUIRE(left.contacts.size() == 1);
+  CHECK(left.contacts[0].first_frame == 0);
+  CHECK(left.contacts[0].last_frame == kFrames - 1);
+  // The stepping right foot: frames 30-60 of each second, ends within 70 ms (5 frames).
+  REQUIRE(right.contacts.size() == 5);
+  for (std::size_t k = 0; k < 5; ++k) {
+    CAPTURE(k, right.contacts[k].first_frame, right.contacts[k].last_frame);
+    CHECK(std::abs(right.contacts[k].first_frame - (30 + 60 * static_cast<int>(k))) <= 5);
+    if (k < 4) CHECK(std::abs(right.contacts[k].last_frame - (60 + 60 * static_cast<int>(k))) <= 5);
+  }
+  // The detector's own answer on the clip as read, and the JSON round trip.
+  require_same_contacts(c, detect_contacts(read_bvh(dir / "step.bvh")));
+  const MotionIndex loaded = index_from_json(index_to_json(result.index), "i.json");
+  CHECK(loaded.schema_version == kIndexSchemaVersion);
+  REQUIRE(loaded.clips[0].contacts.has_value());
+  require_same_contacts(*loaded.clips[0].contacts, c);
+  CHECK(loaded.clips[0].contacts->ground_height == c.ground_height);
+  CHECK(index_to_json(loaded) == index_to_json(result.index));
+
+  // Version 3 (no "contacts"): read, contacts unknown; annotate does not re-use its clips.
+  nlohmann::json v3 = nlohmann::json::parse(index_to_json(result.index));
+  v3["schema_version"] = 3;
+  v3["clips"][0].erase("contacts");
+  const MotionIndex old = index_from_json(v3.dump(), "v3.json");
+  CHECK(old.schema_version == 3);
+  CHECK_FALSE(old.clips[0].contacts.has_value());
+  AnnotateOptions again;
+  again.previous = &old;
+  const AnnotateResult refreshed = annotate_directory(dir.path, again);
+  CHECK(refreshed.reused == 0);
+  CHECK(refreshed.annotated == 1);
+  CHECK(refreshed.index.schema_version == kIndexSchemaVersion);
+  REQUIRE(refreshed.index.clips[0].contacts.has_value());
+  again.previous = &result.index;
+  CHECK(annotate_directory(dir.path, again).reused == 1);
+  v3["schema_version"] = 2;
+  REQUIRE_THROWS_WITH(index_from_json(v3.dump(), "v2.json"), Catch::Contains("v2.json") && Catch::Contains("schema_version"));
+
+  // Malformed contacts name the field.
+  nlohmann::json bad = nlohmann::json::parse(index_to_json(result.index));
+  bad["clips"][0]["contacts"]["feet"][1]["intervals"].push_back({0, 1});
+  REQUIRE_THROWS_WITH(index_from_json(bad.dump(), "bad.json"),
+                      Catch::Contains("bad.json") && Catch::Contains("clips[0].contacts.feet[1].intervals[5]"));
+  bad = nlohmann::json::parse(index_to_json(result.index));
+  bad["clips"][0]["contacts"]["up"] = "W";
+  REQUIRE_THROWS_WITH(index_from_json(bad.dump(), "bad.json"), Catch::Contains("clips[0].contacts.up"));
 }

@@ -280,3 +280,50 @@ TEST_CASE("contact options and inputs are validated with the field named", "[mot
   const PointMatrix small = PointMatrix::Zero(10, 6);
   CHECK_THROWS_WITH(detect_contacts(small, 0.1, legs, Axis::Y, 1.0), Catch::Contains("outside"));
 }
+
+TEST_CASE("contacts from the legs' chains alone equal those from the whole forward kinematics", "[motion][contacts]") {
+  // The biped walking on the spot: each hip and knee flexes in turn (right half a cycle later), the root
+  // sways; with and without toe joints (the toe point then an End Site), Y-up metres.
+  for (bool toe_joints : {true, false}) {
+    CAPTURE(toe_joints);
+    BipedSizes sizes;
+    sizes.toe_joints = toe_joints;
+    Motion m = cadence::test::still_clip(biped(sizes), 181, 1.0 / 60.0);
+    const std::vector<LegChain> legs = find_legs(m.skeleton);
+    REQUIRE(legs.size() == 2);
+    for (int f = 0; f < m.frame_count(); ++f) {
+      const double t = f / 60.0;
+      m.channels(f, 0) = 0.03 * std::sin(2.0 * std::numbers::pi * t);
+      for (std::size_t k = 0; k < 2; ++k) {
+        const double lift = std::max(0.0, std::sin(2.0 * std::numbers::pi * (t - 0.5 * static_cast<double>(k))));
+        cadence::test::set_rotation(m, f, legs[k].hip, Eigen::AngleAxisd(-0.6 * lift, Eigen::Vector3d::UnitX()).toRotationMatrix());
+        cadence::test::set_rotation(m, f, legs[k].knee, Eigen::AngleAxisd(0.9 * lift, Eigen::Vector3d::UnitX()).toRotationMatrix());
+      }
+    }
+    const LegChainPoints chains = leg_chain_points(m, legs);
+    const PointMatrix full = forward_kinematics(m);
+    REQUIRE(chains.legs.size() == 2);
+    for (std::size_t k = 0; k < 2; ++k) {
+      CHECK(chains.legs[k].name == legs[k].name);
+      for (auto [a, b] : {std::pair{chains.legs[k].ankle, legs[k].ankle}, std::pair{chains.legs[k].toe_point, legs[k].toe_point},
+                          std::pair{chains.legs[k].knee, legs[k].knee}, std::pair{chains.legs[k].hip, legs[k].hip}})
+        CHECK(chains.points.block(0, 3 * a, m.frame_count(), 3) == full.block(0, 3 * b, m.frame_count(), 3));
+    }
+    CHECK(chains.points.cols() < full.cols());  // the chest and its End Site are not computed
+    const ClipContacts fast = detect_contacts(m);
+    const ClipContacts direct = detect_contacts(full, m.frame_time_s, legs, Axis::Y, metres_per_unit(m.skeleton, legs));
+    REQUIRE(fast.feet.size() == 2);
+    CHECK(fast.up == Axis::Y);
+    CHECK(fast.ground_height == direct.ground_height);
+    for (std::size_t k = 0; k < 2; ++k) {
+      CHECK(fast.feet[k].leg.ankle == legs[k].ankle);
+      CHECK(fast.feet[k].leg.toe_point == legs[k].toe_point);
+      REQUIRE(fast.feet[k].contacts.size() == direct.feet[k].contacts.size());
+      CHECK(fast.feet[k].contacts.size() >= 3);  // one stance per second, each foot
+      for (std::size_t c = 0; c < direct.feet[k].contacts.size(); ++c) {
+        CHECK(fast.feet[k].contacts[c].first_frame == direct.feet[k].contacts[c].first_frame);
+        CHECK(fast.feet[k].contacts[c].last_frame == direct.feet[k].contacts[c].last_frame);
+      }
+    }
+  }
+}

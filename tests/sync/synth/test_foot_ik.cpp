@@ -14,12 +14,17 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "motion/annotation.h"
+#include "motion/bvh.h"
 #include "motion/fk.h"
 #include "motion/synthetic_legs.h"
+#include "sync/io/clip_database.h"
 #include "sync/io/plan_file.h"
 #include "sync/synth/dance.h"
+#include "sync/synth/foot_ik.h"
 #include "sync/synth/render.h"
 #include "sync/synthetic.h"
+#include "test_support.h"
 
 using namespace cadence;
 using namespace cadence::sync;
@@ -414,4 +419,52 @@ TEST_CASE("with foot IK a foot standing in one clip of a blend only is held whil
   CHECK(straightest < std::numbers::pi - 0.02);
   CHECK(largest_step < 0.2);
   CHECK(least_forward > 0.0);
+}
+
+TEST_CASE("the dance reads the clips' contacts from the index, the same as it detects them", "[sync][foot_ik][contacts]") {
+  test::TempDir dir;
+  const std::vector<ClipInput> inputs = {stance_clip("a.bvh", 0.5, 6.0, 0.1, 0.0), stance_clip("b.bvh", 0.55, 6.0, 0.2, 0.12)};
+  for (const ClipInput& in : inputs) motion::write_bvh(in.motion, dir / in.name);
+  const motion::AnnotateResult annotated = motion::annotate_directory(dir.path);
+  REQUIRE(annotated.index.clips.size() == 2);
+  const ClipDatabase db = load_clip_database(dir.path, annotated.index);
+  REQUIRE(db.clips.size() == 2);
+  const std::vector<motion::LegChain> legs = motion::find_legs(db.skeleton);
+  REQUIRE(legs.size() == 2);
+  const double scale = motion::metres_per_unit(db.skeleton, legs);
+  for (const BeatClip& clip : db.clips) {
+    CAPTURE(clip.name);
+    REQUIRE(clip.contacts.has_value());
+    // The index measures along the clip's own up axis guess: b's abducted stance misleads it (X), and the
+    // dance then detects the contacts itself along the database's axis.
+    const bool same_up = clip.contacts->up == db.up;
+    CHECK(same_up == (clip.name == "a.bvh"));
+    CHECK(stored_contacts_apply(clip, db.up, legs, scale) == same_up);
+    const ClipContactMasks stored = clip_contact_masks(clip, db.up, legs, scale);
+    CHECK(stored.from_index == same_up);
+    BeatClip unknown = clip;
+    unknown.contacts.reset();
+    const ClipContactMasks detected = clip_contact_masks(unknown, db.up, legs, scale);
+    CHECK_FALSE(detected.from_index);
+    REQUIRE(stored.masks.size() == 2);
+    CHECK(stored.masks == detected.masks);
+    // The left foot stands all clip long; the right one swings through the stance twice a period.
+    CHECK(std::count(stored.masks[0].begin(), stored.masks[0].end(), 1) == clip.motion.frame_count());
+    CHECK(std::count(stored.masks[1].begin(), stored.masks[1].end(), 1) < clip.motion.frame_count());
+    // Stored contacts measured otherwise are not used.
+    CHECK_FALSE(stored_contacts_apply(clip, motion::Axis::Z, legs, scale));
+    CHECK_FALSE(stored_contacts_apply(clip, clip.contacts->up, legs, 2.0 * scale));
+    CHECK(stored_contacts_apply(clip, clip.contacts->up, legs, scale));
+    BeatClip retargeted = clip;
+    retargeted.retargeted = true;
+    CHECK_FALSE(clip_contact_masks(retargeted, db.up, legs, scale).from_index);
+  }
+  // The dance is the same whichever way the contacts come.
+  ClipDatabase without = db;
+  for (BeatClip& clip : without.clips) clip.contacts.reset();
+  const MusicBeats music = steady_music(0.5, 20);
+  const DanceResult from_index = synthesize_dance(db, music, {});
+  const DanceResult detected = synthesize_dance(without, music, {});
+  CHECK(same_plan(from_index, detected));
+  CHECK(from_index.motion.channels == detected.motion.channels);
 }
