@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <numeric>
 #include <string>
 
@@ -61,13 +62,21 @@ PointState point_state(const PointMatrix& points, int point, int up, const std::
   return out;
 }
 
-// Per frame the lowest of values within +-half frames, capped at `cap`.
+// Per frame the lowest of values within +-half frames, capped at `cap`. A sliding-window minimum (the
+// window's candidates in a deque, increasing): linear in the frames whatever the window.
 std::vector<double> local_floor(const std::vector<double>& values, int half, double cap) {
   const int n = static_cast<int>(values.size());
   std::vector<double> out(values.size());
+  std::deque<int> candidates;  // frames in the window, values increasing from the front
+  int added = 0;               // frames [0, added) have been pushed
   for (int f = 0; f < n; ++f) {
-    const auto first = values.begin() + std::max(0, f - half), last = values.begin() + std::min(n, f + half + 1);
-    out[static_cast<std::size_t>(f)] = std::min(*std::min_element(first, last), cap);
+    for (; added < std::min(n, f + half + 1); ++added) {
+      while (!candidates.empty() && values[static_cast<std::size_t>(candidates.back())] >= values[static_cast<std::size_t>(added)])
+        candidates.pop_back();
+      candidates.push_back(added);
+    }
+    while (candidates.front() < f - half) candidates.pop_front();
+    out[static_cast<std::size_t>(f)] = std::min(values[static_cast<std::size_t>(candidates.front())], cap);
   }
   return out;
 }
