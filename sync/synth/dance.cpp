@@ -17,6 +17,7 @@
 #include "sync/eval/alignment.h"
 #include "sync/eval/metrics.h"
 #include "sync/synth/blend.h"
+#include "sync/synth/foot_ik.h"
 #include "sync/synth/render.h"
 
 namespace cadence::sync {
@@ -249,18 +250,32 @@ DanceResult synthesize_dance(ClipDatabase database, const MusicBeats& music, con
       result.replans = attempt;
 
       // The junction acceleration ratio (sync/eval/metrics.h), as the alignment check measures it on the
-      // written BVH.
+      // written BVH. The re-plans judge the junctions without the foot IK, whose correction is then bounded
+      // where it alone crosses the bound (foot_ik.h bound_foot_correction).
       std::vector<std::size_t> offending;
       result.junction_window_s = 0.5 * result.blend_window_s;
       result.source_p99_acceleration = source_p99(result.plan);
       if (!result.junction_times_s.empty() && result.motion.frame_count() >= 3) {
-        const JunctionAcceleration j =
-            measure_junction_acceleration(motion::forward_kinematics(result.motion), result.motion.frame_time_s,
-                                          result.junction_times_s, result.junction_window_s, result.source_p99_acceleration);
-        result.junction_acceleration_ratio = j.ratio_per_junction;
-        result.worst_junction_ratio = j.worst_ratio;
-        for (std::size_t k = 0; k < j.ratio_per_junction.size(); ++k)
-          if (offends(j.ratio_per_junction[k])) offending.push_back(k);
+        const auto ratios_of = [&](const motion::Motion& m) {
+          return measure_junction_acceleration(motion::forward_kinematics(m), m.frame_time_s, result.junction_times_s,
+                                               result.junction_window_s, result.source_p99_acceleration)
+              .ratio_per_junction;
+        };
+        const bool held = !rendered.foot_goals.empty();
+        const std::vector<double> judged = ratios_of(held ? rendered.without_feet : result.motion);
+        for (std::size_t k = 0; k < judged.size(); ++k)
+          if (offends(judged[k])) offending.push_back(k);
+        result.junction_acceleration_ratio = judged;
+        if (held) {
+          BoundedFeet bounded = bound_foot_correction(
+              rendered.without_feet, std::move(result.motion), rendered.foot_goals, database.up, result.junction_times_s,
+              result.junction_window_s, options.foot_ik_ease_s, options.max_junction_acceleration_ratio, ratios_of);
+          result.motion = std::move(bounded.motion);
+          result.junction_acceleration_ratio = std::move(bounded.ratios);
+        }
+        result.worst_junction_ratio = 0.0;
+        for (double r : result.junction_acceleration_ratio)
+          if (std::isfinite(r)) result.worst_junction_ratio = std::max(result.worst_junction_ratio, r);
       }
       const bool better = !have_best || result.worst_junction_ratio < best.worst_junction_ratio;
       if (offending.empty() || attempt >= options.max_replans) {

@@ -291,10 +291,50 @@ HeldFeet hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database
                               const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
                               const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
                               const DanceOptions& options) {
-  if (!options.foot_ik) return {std::move(dance), {}};
+  if (!options.foot_ik) return {std::move(dance), {}, {}};
   DanceFootGoals goals = dance_foot_goals(dance, database, plan, segments, grid, tracks, first_frame, options);
-  if (goals.goals.empty()) return {std::move(dance), {}};
-  return {motion::pin_feet(dance, goals.goals, database.up).motion, std::move(goals.moves)};
+  if (goals.goals.empty()) return {std::move(dance), {}, {}};
+  motion::Motion held = motion::pin_feet(dance, goals.goals, database.up).motion;
+  return {std::move(held), std::move(goals.moves), std::move(goals.goals)};
+}
+
+BoundedFeet bound_foot_correction(const motion::Motion& without_feet, motion::Motion held,
+                                  const std::vector<motion::FootGoals>& goals, motion::Axis up,
+                                  const std::vector<double>& junction_times_s, double window_s, double ramp_s, double bound,
+                                  const std::function<std::vector<double>(const motion::Motion&)>& ratios_of) {
+  BoundedFeet out;
+  out.ratios = ratios_of(held);
+  out.motion = std::move(held);
+  out.ik_factor.assign(junction_times_s.size(), 1.0);
+  if (goals.empty() || !(bound > 0.0)) return out;
+  constexpr double kFactors[] = {0.5, 0.25, 0.0};  // tried in turn at a junction that stays above the bound
+  for (double next : kFactors) {
+    bool changed = false;
+    for (std::size_t k = 0; k < junction_times_s.size() && k < out.ratios.size(); ++k)
+      if (out.ratios[k] > bound && out.ik_factor[k] > next) {
+        out.ik_factor[k] = next;
+        changed = true;
+      }
+    if (!changed) break;
+    // Per frame the smallest factor of the junctions around it, eased over ramp_s outside their windows.
+    const int frames = without_feet.frame_count();
+    std::vector<double> scale(static_cast<std::size_t>(frames), 1.0);
+    for (std::size_t k = 0; k < junction_times_s.size(); ++k) {
+      if (out.ik_factor[k] >= 1.0) continue;
+      for (int f = 0; f < frames; ++f) {
+        const double off = std::abs(frames_to_seconds(f, without_feet.frame_time_s) - junction_times_s[k]) - window_s;
+        const double u = ramp_s > 0.0 ? std::clamp(off / ramp_s, 0.0, 1.0) : (off > 0.0 ? 1.0 : 0.0);
+        const double eased = out.ik_factor[k] + (1.0 - out.ik_factor[k]) * u * u * (3.0 - 2.0 * u);
+        scale[static_cast<std::size_t>(f)] = std::min(scale[static_cast<std::size_t>(f)], eased);
+      }
+    }
+    std::vector<motion::FootGoals> scaled = goals;
+    for (motion::FootGoals& foot : scaled)
+      for (std::size_t f = 0; f < foot.weight.size() && f < scale.size(); ++f) foot.weight[f] *= scale[f];
+    out.motion = motion::pin_feet(without_feet, scaled, up).motion;
+    out.ratios = ratios_of(out.motion);
+  }
+  return out;
 }
 
 }  // namespace cadence::sync

@@ -30,6 +30,7 @@
 // while the foot lifts ("release"). Each such foot and junction is recorded (JunctionFootMove).
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "motion/leg_ik.h"
@@ -74,10 +75,29 @@ DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase&
 struct HeldFeet {
   motion::Motion motion;
   std::vector<JunctionFootMove> moves;
+  std::vector<motion::FootGoals> goals;  // the goals pin_feet met (empty when the stage did nothing)
 };
 HeldFeet hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database, const DancePlan& plan,
                               const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
                               const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
                               const DanceOptions& options);
+
+// The junction bound with the foot IK (DanceOptions::max_junction_acceleration_ratio): the planner's
+// re-plans judge the junctions on the motion without the IK (RenderedDance::without_feet), so the IK does
+// not take jumps out of the plan; then the IK's correction is bounded where it alone puts a junction over
+// the bound. At each junction whose ratio (`ratios_of` the held motion, one per junction time) is above
+// `bound`, the goals' weights are scaled by a factor around it (1 outside junction time +- (window_s +
+// ramp_s); the factor within +- window_s; a smoothstep between) and the feet pinned again on
+// without_feet: the factor halves while the junction stays above the bound (1/2, 1/4), then 0 (the motion
+// there without the IK). `held` is pin_feet of without_feet on `goals`.
+struct BoundedFeet {
+  motion::Motion motion;
+  std::vector<double> ratios;         // ratios_of(motion)
+  std::vector<double> ik_factor;      // per junction: the factor its IK weights were scaled by (1: kept)
+};
+BoundedFeet bound_foot_correction(const motion::Motion& without_feet, motion::Motion held,
+                                  const std::vector<motion::FootGoals>& goals, motion::Axis up,
+                                  const std::vector<double>& junction_times_s, double window_s, double ramp_s, double bound,
+                                  const std::function<std::vector<double>(const motion::Motion&)>& ratios_of);
 
 }  // namespace cadence::sync

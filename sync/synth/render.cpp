@@ -302,8 +302,9 @@ RenderedDance render_dance(const ClipDatabase& database, const DancePlan& plan, 
   const PoseTrack out = mix_segments(database.skeleton, segments, grid, tracks, first_frame);
   motion::Motion result =
       pin_feet_at_junctions(poses_to_motion(database.skeleton, out, grid.dt), database, plan, segments, grid, options);
-  HeldFeet held = hold_feet_in_contact(std::move(result), database, plan, segments, grid, tracks, first_frame, options);
-  return {std::move(held.motion), std::move(held.moves)};
+  if (!options.foot_ik) return {std::move(result), {}, {}, {}};
+  HeldFeet held = hold_feet_in_contact(result, database, plan, segments, grid, tracks, first_frame, options);
+  return {std::move(held.motion), std::move(held.moves), std::move(result), std::move(held.goals)};
 }
 
 }  // namespace cadence::sync

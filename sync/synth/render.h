@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "motion/leg_ik.h"
 #include "motion/motion.h"
 #include "sync/synth/blend.h"
 #include "sync/synth/dance.h"
@@ -17,6 +18,8 @@ std::vector<RenderedSegment> render_segments(const std::vector<BeatClip>& clips,
 struct RenderedDance {
   motion::Motion motion;
   std::vector<JunctionFootMove> foot_moves;  // foot_ik.h
+  motion::Motion without_feet;               // with the foot IK: the motion before it (else empty)
+  std::vector<motion::FootGoals> foot_goals; // with the foot IK: its goals on without_feet (else empty)
 };
 RenderedDance render_dance(const ClipDatabase& database, const DancePlan& plan, const MusicBeats& music,
                            const std::vector<RenderedSegment>& segments, const std::vector<double>& blend_windows_s,

@@ -468,3 +468,67 @@ TEST_CASE("the dance reads the clips' contacts from the index, the same as it de
   CHECK(same_plan(from_index, detected));
   CHECK(from_index.motion.channels == detected.motion.channels);
 }
+
+TEST_CASE("the IK's correction is eased at a junction it alone puts over the bound", "[sync][dance][foot_ik][bound]") {
+  std::vector<ClipInput> inputs;
+  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
+  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12));
+  inputs.push_back(stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12));
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.pin_feet = false;  // the IK alone moves the left foot against the mix
+  const DanceResult dance = synthesize_dance(select_usable_clips(inputs), music, options);
+  REQUIRE(dance.junction_times_s.size() >= 2);
+  const RenderedDance rendered =
+      render_dance(dance.database, dance.plan, music, dance.segments, dance.blend_windows_s, options);
+  REQUIRE_FALSE(rendered.foot_goals.empty());
+  const motion::Motion& plain = rendered.without_feet;
+  const double dt = plain.frame_time_s, window_s = 0.1, ramp_s = 0.1;
+  // A stand-in for the acceleration ratio: per junction the largest distance the IK moves the left ankle
+  // within +-window_s of it, in cm (so the IK's own correction is what crosses the bound).
+  const motion::PointMatrix plain_points = motion::forward_kinematics(plain);
+  const auto moved_cm = [&](const motion::Motion& m) {
+    const motion::PointMatrix p = motion::forward_kinematics(m);
+    std::vector<double> out;
+    for (double t : dance.junction_times_s) {
+      double worst = 0.0;
+      for (int f = 0; f < m.frame_count(); ++f)
+        if (std::abs(f * dt - t) <= window_s)
+          worst = std::max(worst, 100.0 * (test::point_of(p, f, kLeftAnkle) - test::point_of(plain_points, f, kLeftAnkle)).norm());
+      out.push_back(worst);
+    }
+    return out;
+  };
+  const std::vector<double> full = moved_cm(rendered.motion);
+  const std::size_t k = static_cast<std::size_t>(std::max_element(full.begin(), full.end()) - full.begin());
+  INFO("the IK moves the left ankle by up to " << full[k] << " cm at junction " << k);
+  REQUIRE(full[k] > 1.0);
+  const double bound = 0.6 * full[k];
+  const BoundedFeet bounded = bound_foot_correction(plain, rendered.motion, rendered.foot_goals, dance.database.up,
+                                                    dance.junction_times_s, window_s, ramp_s, bound, moved_cm);
+  REQUIRE(bounded.ratios.size() == full.size());
+  for (std::size_t j = 0; j < full.size(); ++j) {
+    CAPTURE(j, full[j], bounded.ratios[j], bounded.ik_factor[j]);
+    CHECK(bounded.ratios[j] <= bound + 1e-9);                         // every junction within the bound
+    CHECK((bounded.ik_factor[j] < 1.0) == (full[j] > bound));          // eased only where the IK crossed it
+    if (full[j] > bound) CHECK(bounded.ik_factor[j] > 0.0);           // a factor of 1/2 or 1/4 suffices here
+  }
+  // Away from the eased junctions (beyond their window and ramp, and the root lift's smoothing) the IK
+  // is as it was: the held foot stays held.
+  const motion::PointMatrix before = motion::forward_kinematics(rendered.motion), after = motion::forward_kinematics(bounded.motion);
+  int far_frames = 0;
+  for (int f = 0; f < plain.frame_count(); ++f) {
+    bool far = true;
+    for (std::size_t j = 0; j < full.size(); ++j)
+      if (bounded.ik_factor[j] < 1.0 && std::abs(f * dt - dance.junction_times_s[j]) < window_s + ramp_s + 0.25) far = false;
+    if (!far) continue;
+    ++far_frames;
+    CHECK((test::point_of(after, f, kLeftAnkle) - test::point_of(before, f, kLeftAnkle)).norm() < 1e-6);
+  }
+  CHECK(far_frames > plain.frame_count() / 2);
+  // No bound: nothing changes.
+  const BoundedFeet unbounded = bound_foot_correction(plain, rendered.motion, rendered.foot_goals, dance.database.up,
+                                                      dance.junction_times_s, window_s, ramp_s, 0.0, moved_cm);
+  CHECK(unbounded.motion.channels == rendered.motion.channels);
+}
