@@ -25,6 +25,7 @@
 #include "sync/io/plan_file.h"
 #include "sync/preview/report.h"
 #include "sync/synth/dance.h"
+#include "sync/synth/foot_ik.h"
 #include "sync/synth/render.h"
 #include "sync/synth/time_warp.h"
 #include "test_support.h"
@@ -232,6 +233,16 @@ TEST_CASE("foot IK lowers the dances' skating and keeps the junction bound", "[s
   for (const auto& [folder, suffix] : {std::pair{"bvh", "_poses.bvh"}, std::pair{"bvh-salsa", ".bvh"}}) {
     test::TempDir dir;
     const Database db = annotate_copy(shared / "data" / folder, suffix, dir);
+    {
+      // How many usable clips the dance reads the contacts of from the index (foot_ik.h).
+      const ClipDatabase clips = load_clip_database(db.directory, db.index);
+      const std::vector<motion::LegChain> legs = motion::find_legs(clips.skeleton);
+      int from_index = 0;
+      for (const BeatClip& clip : clips.clips)
+        from_index += stored_contacts_apply(clip, clips.up, legs, motion::metres_per_unit(clips.skeleton, legs)) ? 1 : 0;
+      table << folder << ": contacts from the index on " << from_index << " of " << clips.clips.size() << " usable clips\n";
+      CHECK(from_index > 0);
+    }
     for (const fs::path& song : songs) {
       INFO(folder << " " << song.filename().string());
       DanceOptions off;

@@ -63,6 +63,12 @@ ClipInput stance_clip(const std::string& name, double period, double duration, d
   return in;
 }
 
+// Three 8 s stance clips whose planted left foot stands at three places under the body.
+std::vector<ClipInput> three_stances() {
+  return {stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0), stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12),
+          stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12)};
+}
+
 MusicBeats steady_music(double period_s, int beats) {
   MusicBeats music;
   for (int i = 0; i < beats; ++i) {
@@ -132,10 +138,7 @@ KneeTrack left_knee_track(const motion::Motion& m) {
 }  // namespace
 
 TEST_CASE("with foot IK a foot planted in every clip stays within 1 cm through the blends", "[sync][dance][foot_ik]") {
-  std::vector<ClipInput> inputs;
-  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
-  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12));
-  inputs.push_back(stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12));
+  const std::vector<ClipInput> inputs = three_stances();
   const MusicBeats music = steady_music(0.5, 40);
   DanceOptions options;
   options.plan.seed = 1;
@@ -470,10 +473,7 @@ TEST_CASE("the dance reads the clips' contacts from the index, the same as it de
 }
 
 TEST_CASE("the IK's correction is eased at a junction it alone puts over the bound", "[sync][dance][foot_ik][bound]") {
-  std::vector<ClipInput> inputs;
-  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
-  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12));
-  inputs.push_back(stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12));
+  const std::vector<ClipInput> inputs = three_stances();
   const MusicBeats music = steady_music(0.5, 40);
   DanceOptions options;
   options.plan.seed = 1;
