@@ -16,7 +16,9 @@
 // junction metric the alignment check and the report show too) is computed; the jumps of junctions above
 // max_junction_acceleration_ratio are removed from the beat graph and the dance is planned
 // again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
-// ratio is kept, with a warning).
+// ratio is kept, with a warning). With the foot IK the re-plans judge the junctions on the dance before
+// the IK, and the IK's correction is then eased where it alone puts a junction over the bound
+// (foot_ik.h bound_foot_correction); the ratios reported are the written motion's.
 #pragma once
 
 #include <optional>
