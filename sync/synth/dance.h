@@ -16,12 +16,16 @@
 // junction metric the alignment check and the report show too) is computed; the jumps of junctions above
 // max_junction_acceleration_ratio are removed from the beat graph and the dance is planned
 // again (at most max_replans times, and while a plan remains; otherwise the plan with the lowest worst
-// ratio is kept, with a warning).
+// ratio is kept, with a warning). With the foot IK the re-plans judge the junctions on the dance before
+// the IK, and the IK's correction is then eased where it alone puts a junction over the bound
+// (foot_ik.h bound_foot_correction); the ratios reported are the written motion's.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "motion/contacts.h"
 #include "motion/motion.h"
 #include "sync/eval/variety.h"
 #include "sync/synth/plan.h"
@@ -38,6 +42,7 @@ struct ClipInput {
   std::vector<double> beat_times_s;     // motion beats (the motion's real accents), s
   std::vector<double> energy_per_beat;  // beat_times_s.size() - 1 values, or empty
   double beat_confidence = 1.0;         // the detector's confidence in the clip's beats, [0, 1]
+  std::optional<motion::ClipContacts> contacts = std::nullopt;  // its foot contacts when known (the index's), else empty
 };
 
 struct ClipDatabase {

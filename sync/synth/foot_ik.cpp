@@ -18,6 +18,9 @@ namespace {
 // Two places of one foot closer than this on the ground are the same place, m.
 constexpr double kFeetAgree_m = 0.01;
 
+// Two scales within this relative difference are one (the same leg lengths, written and read back).
+constexpr double kSameScale = 1e-9;
+
 // The two legs of the output rig, or none when it does not have two that the IK can move.
 std::vector<motion::LegChain> usable_legs(const motion::Skeleton& skeleton) {
   std::vector<motion::LegChain> legs = motion::find_legs(skeleton);
@@ -89,6 +92,34 @@ HeldRuns held_runs(const std::vector<char>& down, const std::vector<int>& carrie
 
 }  // namespace
 
+bool stored_contacts_apply(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                           double metres_per_unit) {
+  if (!clip.contacts) return false;
+  const motion::ClipContacts& c = *clip.contacts;
+  if (clip.retargeted || c.up != up || c.frame_count != clip.motion.frame_count() || c.feet.size() != legs.size() ||
+      std::abs(c.metres_per_unit - metres_per_unit) > kSameScale * metres_per_unit)
+    return false;
+  for (std::size_t k = 0; k < legs.size(); ++k)
+    if (c.feet[k].leg.name != legs[k].name) return false;
+  return true;
+}
+
+ClipContactMasks clip_contact_masks(const BeatClip& clip, motion::Axis up, const std::vector<motion::LegChain>& legs,
+                                    double metres_per_unit) {
+  const motion::Motion& m = clip.motion;
+  ClipContactMasks out;
+  out.from_index = stored_contacts_apply(clip, up, legs, metres_per_unit);
+  motion::ClipContacts detected;
+  if (!out.from_index) {
+    const motion::LegChainPoints chains = motion::leg_chain_points(m, legs);
+    detected = motion::detect_contacts(chains.points, m.frame_time_s, chains.legs, up, metres_per_unit);
+  }
+  for (const motion::FootContacts& foot : (out.from_index ? *clip.contacts : detected).feet)
+    out.masks.push_back(motion::contact_mask(foot, m.frame_count()));
+  out.masks.resize(legs.size(), std::vector<char>(static_cast<std::size_t>(m.frame_count()), 0));
+  return out;
+}
+
 DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase& database, const DancePlan& plan,
                                 const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
                                 const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
@@ -107,15 +138,8 @@ DanceFootGoals dance_foot_goals(const motion::Motion& dance, const ClipDatabase&
   std::map<int, std::vector<std::vector<char>>> masks;
   const auto masks_of = [&](int clip) -> const std::vector<std::vector<char>>& {
     auto it = masks.find(clip);
-    if (it == masks.end()) {
-      const motion::Motion& m = database.clips[static_cast<std::size_t>(clip)].motion;
-      const motion::ClipContacts contacts =
-          motion::detect_contacts(motion::forward_kinematics(m), m.frame_time_s, legs, database.up, scale);
-      std::vector<std::vector<char>> per_leg;
-      for (const motion::FootContacts& foot : contacts.feet) per_leg.push_back(motion::contact_mask(foot, m.frame_count()));
-      per_leg.resize(legs.size(), std::vector<char>(static_cast<std::size_t>(m.frame_count()), 0));
-      it = masks.emplace(clip, std::move(per_leg)).first;
-    }
+    if (it == masks.end())
+      it = masks.emplace(clip, clip_contact_masks(database.clips[static_cast<std::size_t>(clip)], database.up, legs, scale).masks).first;
     return it->second;
   };
   const auto in_contact = [&](std::size_t s, std::size_t leg, int f) {
@@ -267,10 +291,50 @@ HeldFeet hold_feet_in_contact(motion::Motion dance, const ClipDatabase& database
                               const std::vector<RenderedSegment>& segments, const RenderGrid& grid,
                               const std::vector<PoseTrack>& tracks, const std::vector<int>& first_frame,
                               const DanceOptions& options) {
-  if (!options.foot_ik) return {std::move(dance), {}};
+  if (!options.foot_ik) return {std::move(dance), {}, {}};
   DanceFootGoals goals = dance_foot_goals(dance, database, plan, segments, grid, tracks, first_frame, options);
-  if (goals.goals.empty()) return {std::move(dance), {}};
-  return {motion::pin_feet(dance, goals.goals, database.up).motion, std::move(goals.moves)};
+  if (goals.goals.empty()) return {std::move(dance), {}, {}};
+  motion::Motion held = motion::pin_feet(dance, goals.goals, database.up).motion;
+  return {std::move(held), std::move(goals.moves), std::move(goals.goals)};
+}
+
+BoundedFeet bound_foot_correction(const motion::Motion& without_feet, motion::Motion held,
+                                  const std::vector<motion::FootGoals>& goals, motion::Axis up,
+                                  const std::vector<double>& junction_times_s, double window_s, double ramp_s, double bound,
+                                  const std::function<std::vector<double>(const motion::Motion&)>& ratios_of) {
+  BoundedFeet out;
+  out.ratios = ratios_of(held);
+  out.motion = std::move(held);
+  out.ik_factor.assign(junction_times_s.size(), 1.0);
+  if (goals.empty() || !(bound > 0.0)) return out;
+  constexpr double kFactors[] = {0.5, 0.25, 0.0};  // tried in turn at a junction that stays above the bound
+  for (double next : kFactors) {
+    bool changed = false;
+    for (std::size_t k = 0; k < junction_times_s.size() && k < out.ratios.size(); ++k)
+      if (out.ratios[k] > bound && out.ik_factor[k] > next) {
+        out.ik_factor[k] = next;
+        changed = true;
+      }
+    if (!changed) break;
+    // Per frame the smallest factor of the junctions around it, eased over ramp_s outside their windows.
+    const int frames = without_feet.frame_count();
+    std::vector<double> scale(static_cast<std::size_t>(frames), 1.0);
+    for (std::size_t k = 0; k < junction_times_s.size(); ++k) {
+      if (out.ik_factor[k] >= 1.0) continue;
+      for (int f = 0; f < frames; ++f) {
+        const double off = std::abs(frames_to_seconds(f, without_feet.frame_time_s) - junction_times_s[k]) - window_s;
+        const double u = ramp_s > 0.0 ? std::clamp(off / ramp_s, 0.0, 1.0) : (off > 0.0 ? 1.0 : 0.0);
+        const double eased = out.ik_factor[k] + (1.0 - out.ik_factor[k]) * u * u * (3.0 - 2.0 * u);
+        scale[static_cast<std::size_t>(f)] = std::min(scale[static_cast<std::size_t>(f)], eased);
+      }
+    }
+    std::vector<motion::FootGoals> scaled = goals;
+    for (motion::FootGoals& foot : scaled)
+      for (std::size_t f = 0; f < foot.weight.size() && f < scale.size(); ++f) foot.weight[f] *= scale[f];
+    out.motion = motion::pin_feet(without_feet, scaled, up).motion;
+    out.ratios = ratios_of(out.motion);
+  }
+  return out;
 }
 
 }  // namespace cadence::sync

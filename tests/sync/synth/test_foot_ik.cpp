@@ -14,12 +14,17 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "motion/annotation.h"
+#include "motion/bvh.h"
 #include "motion/fk.h"
 #include "motion/synthetic_legs.h"
+#include "sync/io/clip_database.h"
 #include "sync/io/plan_file.h"
 #include "sync/synth/dance.h"
+#include "sync/synth/foot_ik.h"
 #include "sync/synth/render.h"
 #include "sync/synthetic.h"
+#include "test_support.h"
 
 using namespace cadence;
 using namespace cadence::sync;
@@ -56,6 +61,12 @@ ClipInput stance_clip(const std::string& name, double period, double duration, d
   }
   in.beat_times_s = test::swing_beats(period, duration, phase);
   return in;
+}
+
+// Three 8 s stance clips whose planted left foot stands at three places under the body.
+std::vector<ClipInput> three_stances() {
+  return {stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0), stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12),
+          stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12)};
 }
 
 MusicBeats steady_music(double period_s, int beats) {
@@ -127,10 +138,7 @@ KneeTrack left_knee_track(const motion::Motion& m) {
 }  // namespace
 
 TEST_CASE("with foot IK a foot planted in every clip stays within 1 cm through the blends", "[sync][dance][foot_ik]") {
-  std::vector<ClipInput> inputs;
-  inputs.push_back(stance_clip("a.bvh", 0.50, 8.0, 0.1, 0.0));
-  inputs.push_back(stance_clip("b.bvh", 0.52, 8.0, 0.2, 0.12));
-  inputs.push_back(stance_clip("c.bvh", 0.48, 8.0, 0.0, -0.12));
+  const std::vector<ClipInput> inputs = three_stances();
   const MusicBeats music = steady_music(0.5, 40);
   DanceOptions options;
   options.plan.seed = 1;
@@ -414,4 +422,113 @@ TEST_CASE("with foot IK a foot standing in one clip of a blend only is held whil
   CHECK(straightest < std::numbers::pi - 0.02);
   CHECK(largest_step < 0.2);
   CHECK(least_forward > 0.0);
+}
+
+TEST_CASE("the dance reads the clips' contacts from the index, the same as it detects them", "[sync][foot_ik][contacts]") {
+  test::TempDir dir;
+  const std::vector<ClipInput> inputs = {stance_clip("a.bvh", 0.5, 6.0, 0.1, 0.0), stance_clip("b.bvh", 0.55, 6.0, 0.2, 0.12)};
+  for (const ClipInput& in : inputs) motion::write_bvh(in.motion, dir / in.name);
+  const motion::AnnotateResult annotated = motion::annotate_directory(dir.path);
+  REQUIRE(annotated.index.clips.size() == 2);
+  const ClipDatabase db = load_clip_database(dir.path, annotated.index);
+  REQUIRE(db.clips.size() == 2);
+  const std::vector<motion::LegChain> legs = motion::find_legs(db.skeleton);
+  REQUIRE(legs.size() == 2);
+  const double scale = motion::metres_per_unit(db.skeleton, legs);
+  for (const BeatClip& clip : db.clips) {
+    CAPTURE(clip.name);
+    REQUIRE(clip.contacts.has_value());
+    // The index measures along the clip's own up axis guess: b's abducted stance misleads it (X), and the
+    // dance then detects the contacts itself along the database's axis.
+    const bool same_up = clip.contacts->up == db.up;
+    CHECK(same_up == (clip.name == "a.bvh"));
+    CHECK(stored_contacts_apply(clip, db.up, legs, scale) == same_up);
+    const ClipContactMasks stored = clip_contact_masks(clip, db.up, legs, scale);
+    CHECK(stored.from_index == same_up);
+    BeatClip unknown = clip;
+    unknown.contacts.reset();
+    const ClipContactMasks detected = clip_contact_masks(unknown, db.up, legs, scale);
+    CHECK_FALSE(detected.from_index);
+    REQUIRE(stored.masks.size() == 2);
+    CHECK(stored.masks == detected.masks);
+    // The left foot stands all clip long; the right one swings through the stance twice a period.
+    CHECK(std::count(stored.masks[0].begin(), stored.masks[0].end(), 1) == clip.motion.frame_count());
+    CHECK(std::count(stored.masks[1].begin(), stored.masks[1].end(), 1) < clip.motion.frame_count());
+    // Stored contacts measured otherwise are not used.
+    CHECK_FALSE(stored_contacts_apply(clip, motion::Axis::Z, legs, scale));
+    CHECK_FALSE(stored_contacts_apply(clip, clip.contacts->up, legs, 2.0 * scale));
+    CHECK(stored_contacts_apply(clip, clip.contacts->up, legs, scale));
+    BeatClip retargeted = clip;
+    retargeted.retargeted = true;
+    CHECK_FALSE(clip_contact_masks(retargeted, db.up, legs, scale).from_index);
+  }
+  // The dance is the same whichever way the contacts come.
+  ClipDatabase without = db;
+  for (BeatClip& clip : without.clips) clip.contacts.reset();
+  const MusicBeats music = steady_music(0.5, 20);
+  const DanceResult from_index = synthesize_dance(db, music, {});
+  const DanceResult detected = synthesize_dance(without, music, {});
+  CHECK(same_plan(from_index, detected));
+  CHECK(from_index.motion.channels == detected.motion.channels);
+}
+
+TEST_CASE("the IK's correction is eased at a junction it alone puts over the bound", "[sync][dance][foot_ik][bound]") {
+  const std::vector<ClipInput> inputs = three_stances();
+  const MusicBeats music = steady_music(0.5, 40);
+  DanceOptions options;
+  options.plan.seed = 1;
+  options.pin_feet = false;  // the IK alone moves the left foot against the mix
+  const DanceResult dance = synthesize_dance(select_usable_clips(inputs), music, options);
+  REQUIRE(dance.junction_times_s.size() >= 2);
+  const RenderedDance rendered =
+      render_dance(dance.database, dance.plan, music, dance.segments, dance.blend_windows_s, options);
+  REQUIRE_FALSE(rendered.foot_goals.empty());
+  const motion::Motion& plain = rendered.without_feet;
+  const double dt = plain.frame_time_s, window_s = 0.1, ramp_s = 0.1;
+  // A stand-in for the acceleration ratio: per junction the largest distance the IK moves the left ankle
+  // within +-window_s of it, in cm (so the IK's own correction is what crosses the bound).
+  const motion::PointMatrix plain_points = motion::forward_kinematics(plain);
+  const auto moved_cm = [&](const motion::Motion& m) {
+    const motion::PointMatrix p = motion::forward_kinematics(m);
+    std::vector<double> out;
+    for (double t : dance.junction_times_s) {
+      double worst = 0.0;
+      for (int f = 0; f < m.frame_count(); ++f)
+        if (std::abs(f * dt - t) <= window_s)
+          worst = std::max(worst, 100.0 * (test::point_of(p, f, kLeftAnkle) - test::point_of(plain_points, f, kLeftAnkle)).norm());
+      out.push_back(worst);
+    }
+    return out;
+  };
+  const std::vector<double> full = moved_cm(rendered.motion);
+  const std::size_t k = static_cast<std::size_t>(std::max_element(full.begin(), full.end()) - full.begin());
+  INFO("the IK moves the left ankle by up to " << full[k] << " cm at junction " << k);
+  REQUIRE(full[k] > 1.0);
+  const double bound = 0.6 * full[k];
+  const BoundedFeet bounded = bound_foot_correction(plain, rendered.motion, rendered.foot_goals, dance.database.up,
+                                                    dance.junction_times_s, window_s, ramp_s, bound, moved_cm);
+  REQUIRE(bounded.ratios.size() == full.size());
+  for (std::size_t j = 0; j < full.size(); ++j) {
+    CAPTURE(j, full[j], bounded.ratios[j], bounded.ik_factor[j]);
+    CHECK(bounded.ratios[j] <= bound + 1e-9);                         // every junction within the bound
+    CHECK((bounded.ik_factor[j] < 1.0) == (full[j] > bound));          // eased only where the IK crossed it
+    if (full[j] > bound) CHECK(bounded.ik_factor[j] > 0.0);           // a factor of 1/2 or 1/4 suffices here
+  }
+  // Away from the eased junctions (beyond their window and ramp, and the root lift's smoothing) the IK
+  // is as it was: the held foot stays held.
+  const motion::PointMatrix before = motion::forward_kinematics(rendered.motion), after = motion::forward_kinematics(bounded.motion);
+  int far_frames = 0;
+  for (int f = 0; f < plain.frame_count(); ++f) {
+    bool far = true;
+    for (std::size_t j = 0; j < full.size(); ++j)
+      if (bounded.ik_factor[j] < 1.0 && std::abs(f * dt - dance.junction_times_s[j]) < window_s + ramp_s + 0.25) far = false;
+    if (!far) continue;
+    ++far_frames;
+    CHECK((test::point_of(after, f, kLeftAnkle) - test::point_of(before, f, kLeftAnkle)).norm() < 1e-6);
+  }
+  CHECK(far_frames > plain.frame_count() / 2);
+  // No bound: nothing changes.
+  const BoundedFeet unbounded = bound_foot_correction(plain, rendered.motion, rendered.foot_goals, dance.database.up,
+                                                      dance.junction_times_s, window_s, ramp_s, 0.0, moved_cm);
+  CHECK(unbounded.motion.channels == rendered.motion.channels);
 }
